@@ -66,6 +66,19 @@ def _features_call(obs, shared, a_low, a_high, a_offsets, a_M, a_N, a_mode,
 
 
 @njit(cache=True)
+def _aligned_zeros(rows, cols):
+    """float64[rows, cols] of zeros whose data starts on a 64-byte boundary (a cache line).
+
+    Rows of 8k doubles then never straddle cache lines: NumPy's 16-byte
+    alignment makes every other 32-byte vector load / store of the
+    covariance update a split access (measured: about 25% slower).
+    """
+    buf = np.zeros(rows * cols + 8)
+    start = ((64 - buf.ctypes.data % 64) % 64) // 8
+    return buf[start: start + rows * cols].reshape((rows, cols))
+
+
+@njit(cache=True)
 def run_trials(env_kind, env_params, state, env_rng, reset_low, reset_high, draw_reset,
                cast_reset_float32, first_reset_done,
                kind, v, P, z, work, w,
@@ -87,6 +100,8 @@ def run_trials(env_kind, env_params, state, env_rng, reset_low, reset_high, draw
     ``traj`` / ``traj_actions`` receive the observations and env actions of
     the last successful trial (or of the last trial if none succeeded).
     Returns ``(n_trials, env_steps, traj_len, reached_total)``.
+
+    Allocates the scratch arrays, then runs :func:`_trial_loop`.
     """
     n_obs = state.shape[0]
     obs = np.empty(n_obs)
@@ -96,12 +111,6 @@ def run_trials(env_kind, env_params, state, env_rng, reset_low, reset_high, draw
     idx_c = np.empty(C_c, dtype=np.int64)
     idx_a_next = np.empty(C_a, dtype=np.int64)  # cells of s'
     idx_next = np.empty(C_c, dtype=np.int64)
-    # the features are a pure function of the observation: the cells of s'
-    # are the cells of s at the next step of a trial (computed once per step);
-    # the actor's and the critic's tiles are computed once when they agree
-    shared = cmacs_share_tiles(a_low, a_high, a_offsets, a_M, a_mode, c_low, c_high, c_offsets, c_M, c_mode)
-    K_a = cmac_address_constant(a_M, n_obs, a_N, a_mode)
-    K_c = cmac_address_constant(c_M, n_obs, c_N, c_mode)
     # a full covariance runs on a copy with rows padded to a multiple of 8
     # (no scalar remainder in the row loops; the N x N block is updated
     # exactly as in place), copied back at the end
@@ -109,9 +118,51 @@ def run_trials(env_kind, env_params, state, env_rng, reset_low, reset_high, draw
     L = P.shape[1]
     if kind == CRITIC_KALMAN or kind == CRITIC_RLS_TD:
         L = (L + 7) // 8 * 8
-    Pw = np.zeros((N_rows, L))
+    Pw = _aligned_zeros(N_rows, L)
     Pw[:, : P.shape[1]] = P
-    work_w = np.empty(max(2 * L, work.shape[0]))
+    work_w = _aligned_zeros(1, max(2 * L, work.shape[0]))[0]
+    result = _trial_loop(env_kind, env_params, state, env_rng, reset_low, reset_high, draw_reset,
+                         cast_reset_float32, first_reset_done,
+                         kind, v, Pw, z, work_w, w,
+                         a_low, a_high, a_offsets, a_M, a_N, a_mode,
+                         c_low, c_high, c_offsets, c_M, c_N, c_mode,
+                         gamma, lam, critic_lr, alpha, k1, k2, sigma_is_variance, action_scale,
+                         agent_rng, max_trials, max_steps, stop_on_success, success_on_goal, total_timesteps,
+                         trial_steps, trial_success, traj, traj_actions, traj_buf, act_buf,
+                         obs, idx_a, idx_c, idx_a_next, idx_next)
+    P[:, :] = Pw[:, : P.shape[1]]
+    return result
+
+
+@njit(cache=True, _nrt=False, error_model="numpy")
+def _trial_loop(env_kind, env_params, state, env_rng, reset_low, reset_high, draw_reset,
+                cast_reset_float32, first_reset_done,
+                kind, v, P, z, work, w,
+                a_low, a_high, a_offsets, a_M, a_N, a_mode,
+                c_low, c_high, c_offsets, c_M, c_N, c_mode,
+                gamma, lam, critic_lr, alpha, k1, k2, sigma_is_variance, action_scale,
+                agent_rng, max_trials, max_steps, stop_on_success, success_on_goal, total_timesteps,
+                trial_steps, trial_success, traj, traj_actions, traj_buf, act_buf,
+                obs, idx_a, idx_c, idx_a_next, idx_next):
+    """The loop of :func:`run_trials`, on preallocated scratch arrays.
+
+    Compiled without numba's reference counting (``_nrt=False``): it
+    allocates nothing, and the inlined kernels' array arguments would
+    otherwise cost an atomic increment / decrement each per step (locked
+    instructions that also drain the store buffer; they made a step about
+    1.7x slower). ``error_model="numpy"`` drops the zero-divisor checks
+    of float division (no divisor here can be 0: S >= 1, sigma > 0 is
+    checked, tile widths > 0 are validated).
+    """
+    n_obs = state.shape[0]
+    C_a = idx_a.shape[0]
+    C_c = idx_c.shape[0]
+    # the features are a pure function of the observation: the cells of s'
+    # are the cells of s at the next step of a trial (computed once per step);
+    # the actor's and the critic's tiles are computed once when they agree
+    shared = cmacs_share_tiles(a_low, a_high, a_offsets, a_M, a_mode, c_low, c_high, c_offsets, c_M, c_mode)
+    K_a = cmac_address_constant(a_M, n_obs, a_N, a_mode)
+    K_c = cmac_address_constant(c_M, n_obs, c_N, c_mode)
     env_steps = 0
     n_trials = 0
     traj_len = 0
@@ -121,7 +172,8 @@ def run_trials(env_kind, env_params, state, env_rng, reset_low, reset_high, draw
         if trial > 0 or not first_reset_done:
             _reset(state, env_rng, reset_low, reset_high, draw_reset, cast_reset_float32)
         if kind >= 2:
-            z[:] = 0.0
+            for i in range(z.shape[0]):
+                z[i] = 0.0
         _observe(state, obs)
         _features_call(obs, shared, a_low, a_high, a_offsets, a_M, a_N, a_mode,
                        c_low, c_high, c_offsets, c_M, c_N, c_mode, K_a, K_c, idx_a, idx_c)
@@ -149,8 +201,8 @@ def run_trials(env_kind, env_params, state, env_rng, reset_low, reset_high, draw
             # critic cells of s' (here with the actor's), critic update, actor update
             features(obs, shared, a_low, a_high, a_offsets, a_M, a_N, a_mode,
                      c_low, c_high, c_offsets, c_M, c_N, c_mode, K_a, K_c, idx_a_next, idx_next)
-            delta = critic_update(kind, v, Pw, z, idx_c, idx_next, reward, gamma, lam, critic_lr,
-                                  terminated, work_w)
+            delta = critic_update(kind, v, P, z, idx_c, idx_next, reward, gamma, lam, critic_lr,
+                                  terminated, work)
             actor_update(w, idx_a, delta, a_noisy, a_mean, sigma, alpha)
             if terminated:
                 success = success_on_goal
@@ -169,13 +221,15 @@ def run_trials(env_kind, env_params, state, env_rng, reset_low, reset_high, draw
         n_trials += 1
         if success or not have_success:
             traj_len = steps
-            traj[: steps + 1] = traj_buf[: steps + 1]
-            traj_actions[:steps] = act_buf[:steps]
+            for t in range(steps + 1):
+                for i in range(n_obs):
+                    traj[t, i] = traj_buf[t, i]
+            for t in range(steps):
+                traj_actions[t] = act_buf[t]
             have_success = have_success or success
         if total_timesteps > 0 and env_steps >= total_timesteps:
             reached_total = True
             break
         if success and stop_on_success:
             break
-    P[:, :] = Pw[:, : P.shape[1]]
     return n_trials, env_steps, traj_len, reached_total
