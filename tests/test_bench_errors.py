@@ -67,3 +67,9 @@ def test_sb3_requires_sb3(tmp_path, capsys, monkeypatch):
     err = _fails(capsys, "sb3", "--algos", "ppo", "--runs", 1, "--budget", 10,
                  "--out", tmp_path, "--quiet")
     assert 'pip install "kac-gym[sb3]"' in err
+
+
+def test_throughput_repeat_must_be_positive(tmp_path, capsys):
+    err = _fails(capsys, "throughput", "--algos", "kac", "--repeat", 0, "--out", tmp_path)
+    assert "--repeat must be >= 1" in err
+    assert not (tmp_path / "throughput.csv").exists()

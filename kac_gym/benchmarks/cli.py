@@ -91,6 +91,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="steps of the Gymnasium path per agent (default: 20000)")
     p.add_argument("--sb3-steps", type=int, default=2_000,
                    help="steps of SB3 SAC and PPO (default: 2000; 0 skips SB3)")
+    p.add_argument("--repeat", type=int, default=3,
+                   help="timed repeats per row; the best is reported, and the median (default: 3)")
     p.add_argument("--hyperparams", default=None, help="SB3 hyperparameter file")
     p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT})")
     p.add_argument("--quiet", action="store_true", help="log lines only")

@@ -151,7 +151,7 @@ def throughput_command(args) -> None:
                                                require_positive)
 
     algos = parse_algos(args.algos, _kac_algos())
-    require_positive(compiled_steps=args.compiled_steps, gym_steps=args.gym_steps)
+    require_positive(compiled_steps=args.compiled_steps, gym_steps=args.gym_steps, repeat=args.repeat)
     if args.sb3_steps < 0:
         raise UsageError("--sb3-steps must be >= 0")
     if args.sb3_steps:

@@ -6,8 +6,11 @@ Paths, all on KACCartPole-v0 in this process, one after the other:
 - ``sb3``: SB3 SAC and PPO ``learn(N)`` with one torch thread (hyperparameters
   of the [cartpole.*] tables of the SB3 hyperparameter file).
 Each path is warmed up first (numba cache load / JIT, torch start-up), then
-timed. ``vs_fastest`` is the ratio to the fastest row, ``vs_sb3`` the ratio to
-the fastest SB3 row.
+timed ``--repeat`` times, each on a fresh agent / model; ``wall_s`` and
+``steps_per_s`` are the best repeat (the least disturbed one on a shared
+machine, as ``timeit`` reports), ``median_steps_per_s`` the median.
+``vs_fastest`` is the ratio to the fastest row, ``vs_sb3`` the ratio to the
+fastest SB3 row (both from the best repeats).
 """
 
 import logging
@@ -18,7 +21,8 @@ import pandas as pd
 from kac_gym.benchmarks.atomic_files import write_frame_atomic
 
 log = logging.getLogger("kac_bench")
-COLUMNS = ["algo", "path", "steps", "wall_s", "steps_per_s", "vs_fastest", "vs_sb3"]
+COLUMNS = ["algo", "path", "steps", "repeats", "wall_s", "steps_per_s", "median_steps_per_s",
+           "vs_fastest", "vs_sb3"]
 CARTPOLE_ID = "KACCartPole-v0"
 WARMUP_STEPS = 2_000
 
@@ -30,8 +34,8 @@ def _timed(fn) -> float:
     return time.perf_counter() - start
 
 
-def time_compiled(algo: str, steps: int) -> float:
-    """Seconds for ``steps`` steps of the compiled loop (after a warm-up)."""
+def time_compiled(algo: str, steps: int, repeat: int = 1) -> list[float]:
+    """Seconds for ``steps`` steps of the compiled loop, ``repeat`` times (after a warm-up)."""
     from kac_gym.agents import make_agent
 
     def run(n):
@@ -40,34 +44,43 @@ def time_compiled(algo: str, steps: int) -> float:
                                           record_trajectory=False, total_timesteps=n)
 
     run(WARMUP_STEPS)()
-    return _timed(run(steps))
+    return [_timed(run(steps)) for _ in range(repeat)]
 
 
-def time_gymnasium(algo: str, steps: int) -> float:
-    """Seconds for ``steps`` steps of ``agent.learn`` on the Gymnasium env."""
+def time_gymnasium(algo: str, steps: int, repeat: int = 1) -> list[float]:
+    """Seconds for ``steps`` steps of ``agent.learn`` on the Gymnasium env, ``repeat`` times."""
     import gymnasium as gym
 
     from kac_gym.agents import make_agent
 
     make_agent(algo, gym.make(CARTPOLE_ID), seed=0).learn(min(steps, WARMUP_STEPS))
-    agent = make_agent(algo, gym.make(CARTPOLE_ID), seed=0)
-    return _timed(lambda: agent.learn(steps))
+    walls = []
+    for _ in range(repeat):
+        agent = make_agent(algo, gym.make(CARTPOLE_ID), seed=0)
+        walls.append(_timed(lambda: agent.learn(steps)))
+    return walls
 
 
-def time_sb3(algo: str, steps: int, hyperparams: dict) -> float:
-    """Seconds for ``steps`` steps of SB3 ``learn`` (model built outside the timing)."""
+def time_sb3(algo: str, steps: int, hyperparams: dict, repeat: int = 1) -> list[float]:
+    """Seconds for ``steps`` steps of SB3 ``learn``, ``repeat`` times (models built outside the timing)."""
     from kac_gym.benchmarks.bench_envs import make_env
     from kac_gym.benchmarks.sb3_protocol import build_sb3_model
 
     build_sb3_model(algo, make_env("cartpole", 12000), 0, hyperparams).learn(min(steps, 200))
-    model = build_sb3_model(algo, make_env("cartpole", 12000), 0, hyperparams)
-    return _timed(lambda: model.learn(total_timesteps=steps))
+    walls = []
+    for _ in range(repeat):
+        model = build_sb3_model(algo, make_env("cartpole", 12000), 0, hyperparams)
+        walls.append(_timed(lambda: model.learn(total_timesteps=steps)))
+    return walls
 
 
 def throughput_table(rows: list[dict]) -> pd.DataFrame:
-    """Add steps/s and the ratios to the measured rows."""
+    """Best and median steps/s and the ratios, from rows of ``algo, path, steps, walls``."""
     frame = pd.DataFrame(rows)
+    frame["repeats"] = frame["walls"].map(len)
+    frame["wall_s"] = frame["walls"].map(min)
     frame["steps_per_s"] = frame["steps"] / frame["wall_s"]
+    frame["median_steps_per_s"] = frame["steps"] / frame["walls"].map(lambda w: float(pd.Series(w).median()))
     frame["vs_fastest"] = frame["steps_per_s"] / frame["steps_per_s"].max()
     sb3 = frame.loc[frame["path"] == "sb3", "steps_per_s"]
     frame["vs_sb3"] = frame["steps_per_s"] / sb3.max() if len(sb3) else float("nan")
@@ -90,14 +103,14 @@ def run_throughput(args, algos: list[str], out) -> pd.DataFrame:
     for algo, path, steps in plan:
         log.info("throughput: %s on the %s path, %d steps", algo, path, steps)
         if path == "compiled":
-            wall = time_compiled(algo, steps)
+            walls = time_compiled(algo, steps, args.repeat)
         elif path == "gymnasium":
-            wall = time_gymnasium(algo, steps)
+            walls = time_gymnasium(algo, steps, args.repeat)
         else:
-            wall = time_sb3(algo, steps, hyperparams[algo])
-        rows.append({"algo": algo, "path": path, "steps": steps, "wall_s": wall})
+            walls = time_sb3(algo, steps, hyperparams[algo], args.repeat)
+        rows.append({"algo": algo, "path": path, "steps": steps, "walls": walls})
     table = throughput_table(rows)
     write_frame_atomic(out / "throughput.csv", table)
-    print("\nThroughput on KACCartPole-v0 (one thread each)\n"
+    print(f"\nThroughput on KACCartPole-v0 (one thread each, best of {args.repeat})\n"
           + table.to_string(index=False, float_format=lambda v: f"{v:,.3g}") + "\n")
     return table
