@@ -73,3 +73,7 @@ def test_throughput_repeat_must_be_positive(tmp_path, capsys):
     err = _fails(capsys, "throughput", "--algos", "kac", "--repeat", 0, "--out", tmp_path)
     assert "--repeat must be >= 1" in err
     assert not (tmp_path / "throughput.csv").exists()
+
+
+def test_throughput_numpy_steps_must_not_be_negative(tmp_path, capsys):
+    assert "--numpy-steps must be >= 0" in _fails(capsys, "throughput", "--numpy-steps", -1, "--out", tmp_path)

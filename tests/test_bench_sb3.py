@@ -36,11 +36,12 @@ def test_sb3_acrobot_runs(tmp_path):
 
 def test_throughput_table(tmp_path):
     run_cli("throughput", "--algos", "kac", "--compiled-steps", 5000, "--gym-steps", 300,
-            "--sb3-steps", 120, "--repeat", 2, "--out", tmp_path, "--quiet")
+            "--sb3-steps", 120, "--numpy-steps", 200, "--repeat", 2, "--out", tmp_path, "--quiet")
     table = read(tmp_path, "throughput.csv")
     assert list(table.columns) == ["algo", "path", "steps", "repeats", "wall_s", "steps_per_s",
-                                   "median_steps_per_s", "vs_fastest", "vs_sb3"]
-    assert list(table["path"]) == ["compiled", "gymnasium", "sb3", "sb3"]
+                                   "median_steps_per_s", "vs_fastest", "vs_sb3", "vs_numpy"]
+    assert list(table["path"]) == ["compiled", "gymnasium", "sb3", "sb3", "numpy"]
+    assert table.loc[table["path"] == "numpy", "vs_numpy"].tolist() == [1.0]
     assert (table["repeats"] == 2).all()
     # the best repeat is at least as fast as the median one
     assert (table["steps_per_s"] >= table["median_steps_per_s"]).all()

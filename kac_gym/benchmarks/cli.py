@@ -91,6 +91,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="steps of the Gymnasium path per agent (default: 20000)")
     p.add_argument("--sb3-steps", type=int, default=2_000,
                    help="steps of SB3 SAC and PPO (default: 2000; 0 skips SB3)")
+    p.add_argument("--numpy-steps", type=int, default=20_000,
+                   help="steps of KAC in plain Python + NumPy, the machine-speed yardstick "
+                        "(default: 20000; 0 skips it)")
     p.add_argument("--repeat", type=int, default=3,
                    help="timed repeats per row; the best is reported, and the median (default: 3)")
     p.add_argument("--hyperparams", default=None, help="SB3 hyperparameter file")

@@ -154,6 +154,8 @@ def throughput_command(args) -> None:
     require_positive(compiled_steps=args.compiled_steps, gym_steps=args.gym_steps, repeat=args.repeat)
     if args.sb3_steps < 0:
         raise UsageError("--sb3-steps must be >= 0")
+    if args.numpy_steps < 0:
+        raise UsageError("--numpy-steps must be >= 0")
     if args.sb3_steps:
         require_module("stable_baselines3", "sb3", "the SB3 rows (or pass --sb3-steps 0)")
     out = prepare_out_dir(args.out)

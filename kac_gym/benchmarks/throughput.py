@@ -4,7 +4,10 @@ Paths, all on KACCartPole-v0 in this process, one after the other:
 - ``compiled``: ``agent.learn_trials(total_timesteps=N)``, the fused numba loop;
 - ``gymnasium``: ``agent.learn(N)`` on ``gymnasium.make("KACCartPole-v0")``;
 - ``sb3``: SB3 SAC and PPO ``learn(N)`` with one torch thread (hyperparameters
-  of the [cartpole.*] tables of the SB3 hyperparameter file).
+  of the [cartpole.*] tables of the SB3 hyperparameter file);
+- ``numpy``: KAC in plain Python + NumPy through the kernels' reference twins
+  (:mod:`kac_gym.benchmarks.numpy_loop`), the yardstick of the machine's
+  speed during the run: ``vs_numpy`` is comparable between runs.
 Each path is warmed up first (numba cache load / JIT, torch start-up), then
 timed ``--repeat`` times, each on a fresh agent / model; ``wall_s`` and
 ``steps_per_s`` are the best repeat (the least disturbed one on a shared
@@ -22,7 +25,7 @@ from kac_gym.benchmarks.atomic_files import write_frame_atomic
 
 log = logging.getLogger("kac_bench")
 COLUMNS = ["algo", "path", "steps", "repeats", "wall_s", "steps_per_s", "median_steps_per_s",
-           "vs_fastest", "vs_sb3"]
+           "vs_fastest", "vs_sb3", "vs_numpy"]
 CARTPOLE_ID = "KACCartPole-v0"
 WARMUP_STEPS = 2_000
 
@@ -74,6 +77,14 @@ def time_sb3(algo: str, steps: int, hyperparams: dict, repeat: int = 1) -> list[
     return walls
 
 
+def time_numpy(steps: int, repeat: int = 1) -> list[float]:
+    """Seconds for ``steps`` steps of KAC in plain Python + NumPy, ``repeat`` times."""
+    from kac_gym.benchmarks.numpy_loop import run_numpy_kac
+
+    run_numpy_kac(min(steps, 200))
+    return [_timed(lambda: run_numpy_kac(steps)) for _ in range(repeat)]
+
+
 def throughput_table(rows: list[dict]) -> pd.DataFrame:
     """Best and median steps/s and the ratios, from rows of ``algo, path, steps, walls``."""
     frame = pd.DataFrame(rows)
@@ -84,6 +95,8 @@ def throughput_table(rows: list[dict]) -> pd.DataFrame:
     frame["vs_fastest"] = frame["steps_per_s"] / frame["steps_per_s"].max()
     sb3 = frame.loc[frame["path"] == "sb3", "steps_per_s"]
     frame["vs_sb3"] = frame["steps_per_s"] / sb3.max() if len(sb3) else float("nan")
+    numpy_rows = frame.loc[frame["path"] == "numpy", "steps_per_s"]
+    frame["vs_numpy"] = frame["steps_per_s"] / numpy_rows.max() if len(numpy_rows) else float("nan")
     return frame[COLUMNS]
 
 
@@ -99,6 +112,8 @@ def run_throughput(args, algos: list[str], out) -> pd.DataFrame:
 
         hyperparams = load_hyperparams("cartpole", ["sac", "ppo"], args.hyperparams)
         plan += [("sac", "sb3", args.sb3_steps), ("ppo", "sb3", args.sb3_steps)]
+    if args.numpy_steps:
+        plan.append(("kac", "numpy", args.numpy_steps))
     rows = []
     for algo, path, steps in plan:
         log.info("throughput: %s on the %s path, %d steps", algo, path, steps)
@@ -106,6 +121,8 @@ def run_throughput(args, algos: list[str], out) -> pd.DataFrame:
             walls = time_compiled(algo, steps, args.repeat)
         elif path == "gymnasium":
             walls = time_gymnasium(algo, steps, args.repeat)
+        elif path == "numpy":
+            walls = time_numpy(steps, args.repeat)
         else:
             walls = time_sb3(algo, steps, hyperparams[algo], args.repeat)
         rows.append({"algo": algo, "path": path, "steps": steps, "walls": walls})
