@@ -149,8 +149,8 @@ def _trial_loop(env_kind, env_params, state, env_rng, reset_low, reset_high, dra
     Compiled without numba's reference counting (``_nrt=False``): it
     allocates nothing, and the inlined kernels' array arguments would
     otherwise cost an atomic increment / decrement each per step (locked
-    instructions that also drain the store buffer; they made a step about
-    1.7x slower). ``error_model="numpy"`` drops the zero-divisor checks
+    instructions that also drain the store buffer; they made a KAC step
+    about 1.6x slower). ``error_model="numpy"`` drops the zero-divisor checks
     of float division (no divisor here can be 0: S >= 1, sigma > 0 is
     checked, tile widths > 0 are validated).
     """
