@@ -92,3 +92,25 @@ def test_divergence_is_reported():
         result = agent.learn_trials(max_trials=2000)
     assert result.diverged
     assert not make_agent("ac", "KACCartPole-v0", seed=0).learn_trials(max_trials=5).diverged
+
+
+@pytest.mark.parametrize("rows, cols", [(30, 32), (80, 80), (1, 8), (7, 16)])
+def test_aligned_scratch_is_zero_and_on_a_cache_line(rows, cols):
+    from kac_gym.agents.fused_loop import _aligned_zeros
+
+    for _ in range(5):  # several allocations: NumPy's own alignment varies
+        a = _aligned_zeros(rows, cols)
+        assert a.shape == (rows, cols) and a.flags.c_contiguous
+        assert a.ctypes.data % 64 == 0
+        assert not a.any()
+
+
+def test_numpy_yardstick_learns_like_kac():
+    """The throughput benchmark's plain NumPy KAC runs the real maths: it balances within few trials."""
+    from kac_gym.benchmarks.numpy_loop import run_numpy_kac
+
+    trials = run_numpy_kac(15_000, seed=0)
+    # a policy that does not learn fails every ~10-100 steps (hundreds of trials);
+    # KAC's cart-pole preset balances the pole within a handful of trials
+    assert 1 <= trials <= 30
+    assert run_numpy_kac(3_000, seed=1) == run_numpy_kac(3_000, seed=1)
