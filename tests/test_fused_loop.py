@@ -96,10 +96,10 @@ def test_divergence_is_reported():
 
 @pytest.mark.parametrize("rows, cols", [(30, 32), (80, 80), (1, 8), (7, 16)])
 def test_aligned_scratch_is_zero_and_on_a_cache_line(rows, cols):
-    from kac_gym.agents.fused_loop import _aligned_zeros
+    from kac_gym.agents.fused_loop import aligned_zeros
 
     for _ in range(5):  # several allocations: NumPy's own alignment varies
-        a = _aligned_zeros(rows, cols)
+        a = aligned_zeros(rows, cols)
         assert a.shape == (rows, cols) and a.flags.c_contiguous
         assert a.ctypes.data % 64 == 0
         assert not a.any()

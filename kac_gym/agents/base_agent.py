@@ -29,7 +29,7 @@ from kac_gym.agents.agent_step import (
     policy_step,
 )
 from kac_gym.agents.cmac import CMAC, cmac_address_constant
-from kac_gym.agents.fused_loop import ENV_ACROBOT, ENV_CARTPOLE, run_trials
+from kac_gym.agents.fused_loop import ENV_ACROBOT, ENV_CARTPOLE, loop_buffers, run_trials
 from kac_gym.agents.logger import Logger
 from kac_gym.agents.presets import preset_for
 from kac_gym.agents.serialization import read_agent_zip, write_agent_zip
@@ -544,14 +544,17 @@ class BaseAgent:
         traj_buf = np.zeros((max_steps + 1, n_obs))
         act_buf = np.zeros(max_steps)
         state = np.array(base.state, dtype=np.float64)
+        P_work, work, *scratch = loop_buffers(self.critic_kind, self.P, self._work.shape[0], n_obs,
+                                              self.actor_cmac.C, self.critic_cmac.C)
         start = time.perf_counter()
         n_trials, env_steps, traj_len, _ = run_trials(
             env_kind, base.params, state, base.np_random, reset_low, reset_high, draw, cast32, True,
-            self.critic_kind, self.v, self.P, self.z, self._work, self.w, *self._cmac_args(),
+            self.critic_kind, self.v, P_work, self.z, work, self.w, *self._cmac_args(),
             h["gamma"], lam, critic_lr, alpha, h["k1"], h["k2"], h["sigma_reading"] == "variance",
             h["action_scale"], self.rng, max_trials, max_steps, stop_on_success, success_on_goal, total,
-            trial_steps, trial_success, traj, traj_actions, traj_buf, act_buf)
+            trial_steps, trial_success, traj, traj_actions, traj_buf, act_buf, *scratch)
         wall = time.perf_counter() - start
+        self.P[...] = P_work[:, : self.P.shape[1]]
         base.state = state
         self.num_timesteps += int(env_steps)
         self._episode_num += int(n_trials)

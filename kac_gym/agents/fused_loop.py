@@ -65,8 +65,7 @@ def _features_call(obs, shared, a_low, a_high, a_offsets, a_M, a_N, a_mode,
              c_low, c_high, c_offsets, c_M, c_N, c_mode, K_a, K_c, idx_a, idx_c)
 
 
-@njit(cache=True)
-def _aligned_zeros(rows, cols):
+def aligned_zeros(rows: int, cols: int) -> np.ndarray:
     """float64[rows, cols] of zeros whose data starts on a 64-byte boundary (a cache line).
 
     Rows of 8k doubles then never straddle cache lines: NumPy's 16-byte
@@ -74,11 +73,31 @@ def _aligned_zeros(rows, cols):
     covariance update a split access (measured: about 25% slower).
     """
     buf = np.zeros(rows * cols + 8)
-    start = ((64 - buf.ctypes.data % 64) % 64) // 8
-    return buf[start: start + rows * cols].reshape((rows, cols))
+    start = (-buf.ctypes.data % 64) // 8
+    return buf[start: start + rows * cols].reshape(rows, cols)
 
 
-@njit(cache=True)
+def loop_buffers(kind: int, P: np.ndarray, work_len: int, n_obs: int, C_a: int, C_c: int):
+    """The arrays :func:`run_trials` works on: ``(P_work, work, obs, idx_a, idx_c, idx_a_next, idx_next)``.
+
+    ``P_work`` is an aligned copy of ``P`` whose rows a full covariance
+    (KAC, Fast-AHC) pads with zeros to a multiple of 8 columns: no scalar
+    remainder in the row loops, and the N x N block is updated exactly as in
+    place; copy ``P_work[:, :P.shape[1]]`` back afterwards. ``work`` is the
+    critics' scratch (>= 2 rows of ``P_work``), the rest the loop's
+    observation and cell scratch (the cells of s and of s').
+    """
+    L = P.shape[1]
+    if kind == CRITIC_KALMAN or kind == CRITIC_RLS_TD:
+        L = (L + 7) // 8 * 8
+    P_work = aligned_zeros(P.shape[0], L)
+    P_work[:, : P.shape[1]] = P
+    work = aligned_zeros(1, max(2 * L, work_len))[0]
+    return (P_work, work, np.empty(n_obs), np.empty(C_a, dtype=np.int64), np.empty(C_c, dtype=np.int64),
+            np.empty(C_a, dtype=np.int64), np.empty(C_c, dtype=np.int64))
+
+
+@njit(cache=True, _nrt=False, error_model="numpy")
 def run_trials(env_kind, env_params, state, env_rng, reset_low, reset_high, draw_reset,
                cast_reset_float32, first_reset_done,
                kind, v, P, z, work, w,
@@ -86,7 +105,8 @@ def run_trials(env_kind, env_params, state, env_rng, reset_low, reset_high, draw
                c_low, c_high, c_offsets, c_M, c_N, c_mode,
                gamma, lam, critic_lr, alpha, k1, k2, sigma_is_variance, action_scale,
                agent_rng, max_trials, max_steps, stop_on_success, success_on_goal, total_timesteps,
-               trial_steps, trial_success, traj, traj_actions, traj_buf, act_buf):
+               trial_steps, trial_success, traj, traj_actions, traj_buf, act_buf,
+               obs, idx_a, idx_c, idx_a_next, idx_next):
     """Run up to ``max_trials`` trials of at most ``max_steps`` steps each.
 
     A trial ends at a terminal (failure / goal) or after ``max_steps`` steps
@@ -99,52 +119,8 @@ def run_trials(env_kind, env_params, state, env_rng, reset_low, reset_high, draw
 
     ``traj`` / ``traj_actions`` receive the observations and env actions of
     the last successful trial (or of the last trial if none succeeded).
+    ``P``, ``work`` and the last five arrays come from :func:`loop_buffers`.
     Returns ``(n_trials, env_steps, traj_len, reached_total)``.
-
-    Allocates the scratch arrays, then runs :func:`_trial_loop`.
-    """
-    n_obs = state.shape[0]
-    obs = np.empty(n_obs)
-    C_a = a_offsets.shape[0]
-    C_c = c_offsets.shape[0]
-    idx_a = np.empty(C_a, dtype=np.int64)  # cells of s
-    idx_c = np.empty(C_c, dtype=np.int64)
-    idx_a_next = np.empty(C_a, dtype=np.int64)  # cells of s'
-    idx_next = np.empty(C_c, dtype=np.int64)
-    # a full covariance runs on a copy with rows padded to a multiple of 8
-    # (no scalar remainder in the row loops; the N x N block is updated
-    # exactly as in place), copied back at the end
-    N_rows = P.shape[0]
-    L = P.shape[1]
-    if kind == CRITIC_KALMAN or kind == CRITIC_RLS_TD:
-        L = (L + 7) // 8 * 8
-    Pw = _aligned_zeros(N_rows, L)
-    Pw[:, : P.shape[1]] = P
-    work_w = _aligned_zeros(1, max(2 * L, work.shape[0]))[0]
-    result = _trial_loop(env_kind, env_params, state, env_rng, reset_low, reset_high, draw_reset,
-                         cast_reset_float32, first_reset_done,
-                         kind, v, Pw, z, work_w, w,
-                         a_low, a_high, a_offsets, a_M, a_N, a_mode,
-                         c_low, c_high, c_offsets, c_M, c_N, c_mode,
-                         gamma, lam, critic_lr, alpha, k1, k2, sigma_is_variance, action_scale,
-                         agent_rng, max_trials, max_steps, stop_on_success, success_on_goal, total_timesteps,
-                         trial_steps, trial_success, traj, traj_actions, traj_buf, act_buf,
-                         obs, idx_a, idx_c, idx_a_next, idx_next)
-    P[:, :] = Pw[:, : P.shape[1]]
-    return result
-
-
-@njit(cache=True, _nrt=False, error_model="numpy")
-def _trial_loop(env_kind, env_params, state, env_rng, reset_low, reset_high, draw_reset,
-                cast_reset_float32, first_reset_done,
-                kind, v, P, z, work, w,
-                a_low, a_high, a_offsets, a_M, a_N, a_mode,
-                c_low, c_high, c_offsets, c_M, c_N, c_mode,
-                gamma, lam, critic_lr, alpha, k1, k2, sigma_is_variance, action_scale,
-                agent_rng, max_trials, max_steps, stop_on_success, success_on_goal, total_timesteps,
-                trial_steps, trial_success, traj, traj_actions, traj_buf, act_buf,
-                obs, idx_a, idx_c, idx_a_next, idx_next):
-    """The loop of :func:`run_trials`, on preallocated scratch arrays.
 
     Compiled without numba's reference counting (``_nrt=False``): it
     allocates nothing, and the inlined kernels' array arguments would
