@@ -162,10 +162,7 @@ def test_invalid_arguments():
 
 def test_kernel_does_not_allocate():
     """Called from compiled code (as the fused training loop does), the step allocates nothing."""
-    import os
-    import subprocess
-    import sys
-    from pathlib import Path
+    from nrt_stats import run_with_nrt_stats
 
     code = (
         "import numba, numpy as np\n"
@@ -185,9 +182,6 @@ def test_kernel_does_not_allocate():
         "    loop(state, params, 1000)\n"
         "    print(integrator, rtsys.get_allocation_stats().alloc - before)\n"
     )
-    root = Path(__file__).resolve().parents[1]
-    env = dict(os.environ, NUMBA_NRT_STATS="1", PYTHONPATH=str(root))
-    out = subprocess.run([sys.executable, "-c", code], cwd=root, env=env, capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr
+    stdout = run_with_nrt_stats(code)
     # at most the one boundary allocation per array argument, independent of the 1000 steps
-    assert all(int(line.split()[1]) <= 2 for line in out.stdout.splitlines()), out.stdout
+    assert all(int(line.split()[1]) <= 2 for line in stdout.splitlines()), stdout
