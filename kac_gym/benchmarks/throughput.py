@@ -30,24 +30,32 @@ CARTPOLE_ID = "KACCartPole-v0"
 WARMUP_STEPS = 2_000
 
 
-def _timed(fn) -> float:
-    """Wall time of ``fn()``."""
-    start = time.perf_counter()
-    fn()
-    return time.perf_counter() - start
+def _timed_repeats(prepare, steps: int, warmup: int, repeat: int) -> list[float]:
+    """Run ``prepare(warmup)()`` once, then time ``prepare(steps)()`` ``repeat`` times.
+
+    ``prepare(n)`` builds a fresh agent / model (outside the timing) and
+    returns the call that runs ``n`` steps on it.
+    """
+    prepare(warmup)()
+    walls = []
+    for _ in range(repeat):
+        run = prepare(steps)
+        start = time.perf_counter()
+        run()
+        walls.append(time.perf_counter() - start)
+    return walls
 
 
 def time_compiled(algo: str, steps: int, repeat: int = 1) -> list[float]:
     """Seconds for ``steps`` steps of the compiled loop, ``repeat`` times (after a warm-up)."""
     from kac_gym.agents import make_agent
 
-    def run(n):
+    def prepare(n):
         agent = make_agent(algo, CARTPOLE_ID, seed=0)
         return lambda: agent.learn_trials(max_trials=n, max_steps=12000, stop_on_success=False,
                                           record_trajectory=False, total_timesteps=n)
 
-    run(WARMUP_STEPS)()
-    return [_timed(run(steps)) for _ in range(repeat)]
+    return _timed_repeats(prepare, steps, WARMUP_STEPS, repeat)
 
 
 def time_gymnasium(algo: str, steps: int, repeat: int = 1) -> list[float]:
@@ -56,12 +64,11 @@ def time_gymnasium(algo: str, steps: int, repeat: int = 1) -> list[float]:
 
     from kac_gym.agents import make_agent
 
-    make_agent(algo, gym.make(CARTPOLE_ID), seed=0).learn(min(steps, WARMUP_STEPS))
-    walls = []
-    for _ in range(repeat):
+    def prepare(n):
         agent = make_agent(algo, gym.make(CARTPOLE_ID), seed=0)
-        walls.append(_timed(lambda: agent.learn(steps)))
-    return walls
+        return lambda: agent.learn(n)
+
+    return _timed_repeats(prepare, steps, min(steps, WARMUP_STEPS), repeat)
 
 
 def time_sb3(algo: str, steps: int, hyperparams: dict, repeat: int = 1) -> list[float]:
@@ -69,20 +76,18 @@ def time_sb3(algo: str, steps: int, hyperparams: dict, repeat: int = 1) -> list[
     from kac_gym.benchmarks.bench_envs import make_env
     from kac_gym.benchmarks.sb3_protocol import build_sb3_model
 
-    build_sb3_model(algo, make_env("cartpole", 12000), 0, hyperparams).learn(min(steps, 200))
-    walls = []
-    for _ in range(repeat):
+    def prepare(n):
         model = build_sb3_model(algo, make_env("cartpole", 12000), 0, hyperparams)
-        walls.append(_timed(lambda: model.learn(total_timesteps=steps)))
-    return walls
+        return lambda: model.learn(total_timesteps=n)
+
+    return _timed_repeats(prepare, steps, min(steps, 200), repeat)
 
 
 def time_numpy(steps: int, repeat: int = 1) -> list[float]:
     """Seconds for ``steps`` steps of KAC in plain Python + NumPy, ``repeat`` times."""
     from kac_gym.benchmarks.numpy_loop import run_numpy_kac
 
-    run_numpy_kac(min(steps, 200))
-    return [_timed(lambda: run_numpy_kac(steps)) for _ in range(repeat)]
+    return _timed_repeats(lambda n: lambda: run_numpy_kac(n), steps, min(steps, 200), repeat)
 
 
 def throughput_table(rows: list[dict]) -> pd.DataFrame:
