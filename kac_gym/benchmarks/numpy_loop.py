@@ -3,9 +3,9 @@
 The same maths as the compiled loop, one step at a time through the readable
 ``*_reference`` twins of the kernels (env dynamics, CMAC, Kalman critic,
 actor), with no numba. It is slow on purpose: its steps per second measure
-the speed of the machine at the time of the run, so the compiled loop's
-speed-up over it is comparable between runs on a shared machine whose speed
-varies (the compiled / Gymnasium / SB3 rows all move together). Not bit for
+the speed of the machine at the time of the run, a rough yardstick for
+comparing runs on a shared machine whose speed drifts (it tracks the drift
+only in part: the README's throughput section). Not bit for
 bit equal to the compiled loop (the dense critic reference agrees to
 rounding), and not used for any result.
 """

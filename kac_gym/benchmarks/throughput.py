@@ -6,8 +6,8 @@ Paths, all on KACCartPole-v0 in this process, one after the other:
 - ``sb3``: SB3 SAC and PPO ``learn(N)`` with one torch thread (hyperparameters
   of the [cartpole.*] tables of the SB3 hyperparameter file);
 - ``numpy``: KAC in plain Python + NumPy through the kernels' reference twins
-  (:mod:`kac_gym.benchmarks.numpy_loop`), the yardstick of the machine's
-  speed during the run: ``vs_numpy`` is comparable between runs.
+  (:mod:`kac_gym.benchmarks.numpy_loop`), a rough yardstick of the
+  machine's speed during the run (``vs_numpy``).
 Each path is warmed up first (numba cache load / JIT, torch start-up), then
 timed ``--repeat`` times, each on a fresh agent / model; ``wall_s`` and
 ``steps_per_s`` are the best repeat (the least disturbed one on a shared
