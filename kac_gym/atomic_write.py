@@ -2,7 +2,9 @@
 
 A reader (or a crash) never sees a half-written file; on any failure the
 temporary file is removed and the old file, if any, is left as it was.
-Used by the agents' ``save`` and by the benchmark's summaries and configs.
+Used by the agents' ``save`` and by every whole-file write of ``kac-bench``
+(summaries, config.json, trajectories: ``write_text_atomic`` / ``write_json_atomic`` /
+``write_frame_atomic``); the only place that renames a temporary file over a target.
 
 File modes and links:
 
@@ -19,6 +21,7 @@ File modes and links:
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import tempfile
 from pathlib import Path
@@ -93,3 +96,19 @@ def atomic_open(path, mode: str = "w", **kwargs):
             os.unlink(tmp)
         raise
     _fsync_dir(target.parent)
+
+
+def write_text_atomic(path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically."""
+    with atomic_open(path, "w", newline="") as f:
+        f.write(text)
+
+
+def write_json_atomic(path, data: dict) -> None:
+    """Write ``data`` as indented JSON to ``path`` atomically."""
+    write_text_atomic(path, json.dumps(data, indent=2, sort_keys=False) + "\n")
+
+
+def write_frame_atomic(path, frame) -> None:
+    """Write a pandas DataFrame as CSV (no index) to ``path`` atomically."""
+    write_text_atomic(path, frame.to_csv(index=False, lineterminator="\n"))

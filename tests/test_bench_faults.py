@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 
 from bench_helpers import TINY_CARTPOLE, read, run_cli, without_wall, usage_error
-from kac_gym.benchmarks import executors
+from kac_gym.benchmarks import execution
 
 
 KAC_ONLY = [*TINY_CARTPOLE, "--algos", "kac", "--workers", 1]
@@ -63,13 +63,13 @@ def test_resume_drops_and_reports_duplicate_and_foreign_rows(tmp_path):
 
 def test_job_list_is_lazy():
     """An endless job stream: the first results arrive (the old code built the whole list)."""
-    from kac_gym.benchmarks.run_result import Job
+    from kac_gym.benchmarks.execution import Job
 
     def task(job, params):
         return job.run
 
     jobs = (Job(algo="kac", run=i, seed=i) for i in itertools.count())
-    assert list(itertools.islice(executors.iter_results(task, {}, jobs, workers=1), 3)) == [0, 1, 2]
+    assert list(itertools.islice(execution.iter_results(task, {}, jobs, workers=1), 3)) == [0, 1, 2]
 
 
 def test_huge_runs_is_a_usage_error(tmp_path, capsys):
@@ -178,7 +178,7 @@ def test_local_ray_cluster_binds_to_localhost(monkeypatch):
     monkeypatch.setattr(ray, "is_initialized", lambda: False)
     monkeypatch.setattr(ray, "init", fake_init)
     with pytest.raises(Stop):
-        next(executors._iter_ray(None, {}, iter([None]), 1, None))
+        next(execution._iter_ray(None, {}, iter([None]), 1, None))
     assert seen["_node_ip_address"] == "127.0.0.1"
     assert seen["include_dashboard"] is False
 

@@ -6,7 +6,7 @@ from bench_helpers import read, run_cli
 
 pytest.importorskip("stable_baselines3")
 
-from kac_gym.benchmarks.sb3_protocol import RUN_COLUMNS as SB3_RUNS  # noqa: E402
+from kac_gym.benchmarks.protocols.sb3 import RUN_COLUMNS as SB3_RUNS  # noqa: E402
 
 
 def test_sb3_cartpole_table(tmp_path):

@@ -6,7 +6,7 @@ import pytest
 
 from bench_helpers import read, run_cli
 
-from kac_gym.benchmarks.sb3_protocol import RUN_COLUMNS, TRIAL_COLUMNS
+from kac_gym.benchmarks.protocols.sb3 import RUN_COLUMNS, TRIAL_COLUMNS
 
 TIMING = ["wall_s", "cpu_s", "steps_per_s", "success_wall_s", "success_cpu_s"]
 BUDGET, MAX_STEPS = 1500, 100
@@ -60,7 +60,7 @@ def test_acrobot_csv_schema_and_goal_is_success(tmp_path):
 
 def test_callback_counts_the_goal_as_success_and_goes_on():
     pytest.importorskip("stable_baselines3")
-    from kac_gym.benchmarks.sb3_protocol import trial_callback
+    from kac_gym.benchmarks.protocols.sb3 import trial_callback
 
     cb = trial_callback("acrobot", episode_steps=3, budget=100)
 
@@ -111,7 +111,7 @@ def test_acrobot_agent_rows_do_not_depend_on_workers(tmp_path):
 def test_split_at_first_success_gives_the_same_episodes(algo):
     """The protocol's two learn_trials calls equal one stop_on_success=False call."""
     from kac_gym.agents import make_agent
-    from kac_gym.benchmarks.bench_envs import make_env
+    from kac_gym.benchmarks.execution import make_env
 
     kw = dict(max_steps=300, record_trajectory=False)
     one = make_agent(algo, make_env("acrobot", 300), seed=3).learn_trials(

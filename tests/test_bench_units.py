@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from kac_gym.benchmarks.csv_log import CsvHeaderMismatch, CsvLog
-from kac_gym.benchmarks.run_config import compare_protocols
-from kac_gym.benchmarks.seeding import run_seed
+from kac_gym.benchmarks.store import CsvHeaderMismatch, CsvLog
+from kac_gym.benchmarks.store import compare_protocols
+from kac_gym.benchmarks.execution import run_seed
 from kac_gym.benchmarks.statistics import bootstrap_mean_ci
 
 

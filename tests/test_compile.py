@@ -15,8 +15,8 @@ import kac_gym  # noqa: F401
 from bench_helpers import TINY_CARTPOLE, run_cli
 from kac_gym.agents import make_agent
 from kac_gym.agents import agent_step, cmac, fused_loop
-from kac_gym.benchmarks.run_result import Job, RunResult
-from kac_gym.benchmarks.runner import _first_job_of_each
+from kac_gym.benchmarks.execution import Job, RunResult
+from kac_gym.benchmarks.execution import _first_job_of_each
 from kac_gym.jit import CompileWatch, ensure_compiled
 
 

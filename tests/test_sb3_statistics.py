@@ -4,11 +4,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from kac_gym.benchmarks.run_result import Job
-from kac_gym.benchmarks.sb3_plots import episode_curve, solved_fraction
-from kac_gym.benchmarks.sb3_protocol import schedule_jobs
-from kac_gym.benchmarks.sb3_statistics import (goal_fractions, iqm, iqm_ci, summarize_comparison,
-                                               wilson_interval)
+from kac_gym.benchmarks.execution import Job
+from kac_gym.benchmarks.protocols.sb3_plots import episode_curve, solved_fraction
+from kac_gym.benchmarks.protocols.sb3 import schedule_jobs
+from kac_gym.benchmarks.protocols.sb3_report import goal_fractions, summarize_comparison
+from kac_gym.benchmarks.statistics import iqm, iqm_ci, wilson_interval
 
 
 @pytest.mark.parametrize("k, n, expected", [(0, 10, (0.0, 0.2775)), (5, 10, (0.2366, 0.7634)),

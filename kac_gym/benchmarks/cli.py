@@ -1,5 +1,9 @@
-"""``kac-bench``: the benchmark command line (Tables II / III, SB3, throughput, plots).
+"""``kac-bench``: the command line, and the data path of a table command.
 
+``main`` parses the arguments and calls the command's handler. A table
+command (``cartpole``, ``acrobot``, ``sb3``, ``gym``: one module each in
+:mod:`kac_gym.benchmarks.protocols`) runs :func:`run_table`, which reads
+top-down: check -> plan -> store -> execute -> summarize -> print -> plot.
 Every command is ``main([...])``-callable; bad input exits with code 2 and an
 argparse-style message before any work starts.
 """
@@ -8,14 +12,16 @@ import argparse
 import contextlib
 import logging
 import sys
+import warnings
+from pathlib import Path
 
-from kac_gym.benchmarks.usage_error import UsageError
+from kac_gym.benchmarks.checks import UsageError
 
 DEFAULT_OUT = "kac-bench-out"
 
 
 def _default_workers() -> int:
-    from kac_gym.benchmarks.executors import default_workers
+    from kac_gym.benchmarks.execution import default_workers
 
     return default_workers()
 
@@ -47,10 +53,16 @@ def _add_run_options(p: argparse.ArgumentParser, algos_default: str) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar, log lines only")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``kac-bench``."""
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser of ``kac-bench``: the table protocols, then the other commands.
+
+    With ``command``, only that table protocol's module is imported and given
+    its options (the other table commands are listed, without options).
+    """
+    import functools
+
     from kac_gym import __version__
-    from kac_gym.benchmarks import commands
+    from kac_gym.benchmarks import protocols
 
     parser = argparse.ArgumentParser(
         prog="kac-bench",
@@ -60,56 +72,14 @@ def build_parser() -> argparse.ArgumentParser:
                         help="print the kac_gym version and exit")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = sub.add_parser("cartpole", help="Table II: runs until the first long-enough trial")
-    p.add_argument("--runs", type=int, default=100, help="independent runs (default: 100)")
-    p.add_argument("--max-trials", type=int, default=2000, help="trials per run (default: 2000)")
-    p.add_argument("--success-steps", type=int, default=12000,
-                   help="steps without failure that make a trial a success (default: 12000)")
-    _add_run_options(p, "kac,fast-ahc,ac")
-    p.set_defaults(handler=commands.cartpole_command, parser=p)
-
-    p = sub.add_parser("acrobot", help="Table III: consecutive swing-up trials per seed")
-    p.add_argument("--trials", type=int, default=1000, help="trials per seed (default: 1000)")
-    p.add_argument("--max-steps", type=int, default=300, help="steps per trial (default: 300)")
-    p.add_argument("--seeds", type=int, default=10, help="seeds (agents) per algorithm (default: 10)")
-    _add_run_options(p, "kac,fast-ahc,ac,frozen,random")
-    p.set_defaults(handler=commands.acrobot_command, parser=p)
-
-    p = sub.add_parser("sb3", help="every algorithm, SB3 ones included, on one step budget")
-    p.add_argument("--env", choices=["cartpole", "acrobot"], default="cartpole",
-                   help="task: KACCartPole-v0 (episodes end at a failure or after --success-steps) "
-                        "or KACAcrobot-v0 (at the goal or after --max-steps) (default: cartpole)")
-    p.add_argument("--runs", type=int, default=5, help="runs per algorithm (default: 5)")
-    p.add_argument("--off-policy-runs", type=int, default=None,
-                   help="runs of SAC, TD3 and DDPG, which run last (default: --runs)")
-    p.add_argument("--budget", type=int, default=100_000,
-                   help="env steps per run; cart-pole runs stop earlier at their first success, "
-                        "acrobot runs spend it all (default: 100000)")
-    p.add_argument("--success-steps", type=int, default=12000,
-                   help="cart-pole: episode length that is a success (default: 12000)")
-    p.add_argument("--max-steps", type=int, default=300,
-                   help="acrobot: episode length limit (default: 300)")
-    p.add_argument("--hyperparams", default=None,
-                   help="SB3 hyperparameter file (default: the committed kac_gym/benchmarks/sb3_hyperparams.toml)")
-    _add_run_options(p, "sac,td3,ddpg,ppo,a2c,kac")
-    p.set_defaults(handler=commands.sb3_command, parser=p)
-
-    p = sub.add_parser("gym", help="any Gymnasium env with a Box action: evaluation return "
-                                   "every K env steps, ours beside SB3")
-    p.add_argument("--env", required=True, help="Gymnasium env id, e.g. Pendulum-v1")
-    p.add_argument("--runs", type=int, default=10, help="runs per algorithm (default: 10)")
-    p.add_argument("--budget", type=int, default=100_000, help="env steps per run (default: 100000)")
-    p.add_argument("--eval-every", type=int, default=None,
-                   help="env steps between evaluations (default: budget / 20)")
-    p.add_argument("--eval-episodes", type=int, default=10,
-                   help="deterministic evaluation episodes, held-out seeds (default: 10)")
-    p.add_argument("--target", type=float, default=None,
-                   help="evaluation return that counts as reached (default: -250 on "
-                        "Pendulum-v1, 90 on MountainCarContinuous-v0, none otherwise)")
-    p.add_argument("--hyperparams", default=None,
-                   help="SB3 hyperparameter file (default: the committed kac_gym/benchmarks/sb3_hyperparams.toml)")
-    _add_run_options(p, "kac,fast-ahc,ac,sac,ppo")
-    p.set_defaults(handler=commands.gym_command, parser=p)
+    for name, help_text in protocols.TABLES.items():
+        p = sub.add_parser(name, help=help_text)
+        if command not in (None, name):
+            continue
+        protocol = protocols.load(name)
+        protocol.add_arguments(p)
+        _add_run_options(p, protocol.DEFAULT_ALGOS)
+        p.set_defaults(handler=functools.partial(run_table, protocol), parser=p)
 
     p = sub.add_parser("throughput", help="env steps per second of every training path")
     p.add_argument("--algos", default="kac,fast-ahc,ac",
@@ -130,7 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "kac_gym/benchmarks/sb3_hyperparams.toml)")
     p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT})")
     p.add_argument("--quiet", action="store_true", help="log lines only")
-    p.set_defaults(handler=commands.throughput_command, parser=p)
+    p.set_defaults(handler=_lazy("kac_gym.benchmarks.throughput", "throughput_command"), parser=p)
 
     p = sub.add_parser("sweep", help="a protocol (Table II / III) over a grid of settings "
                                      "from a TOML file")
@@ -138,7 +108,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_execution_options(p)
     p.add_argument("--no-plots", action="store_true", help="do not write plots")
     p.add_argument("--quiet", action="store_true", help="no progress bar, log lines only")
-    p.set_defaults(handler=commands.sweep_command, parser=p)
+    p.set_defaults(handler=_lazy("kac_gym.benchmarks.sweep.run", "sweep_command"), parser=p)
 
     p = sub.add_parser("energy", help="the unforced acrobot's total energy over a trial, "
                                       "per integrator (why the integrator matters)")
@@ -148,14 +118,122 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT})")
     p.add_argument("--no-plots", action="store_true", help="do not write the plot")
     p.add_argument("--quiet", action="store_true", help="log lines only")
-    p.set_defaults(handler=commands.energy_command, parser=p)
+    p.set_defaults(handler=_lazy("kac_gym.benchmarks.energy", "energy_command"), parser=p)
 
     p = sub.add_parser("plot", help="regenerate the plots of an output folder from its CSVs")
     p.add_argument("dir", help="output folder of a previous command")
     p.add_argument("--quiet", action="store_true", help="log lines only")
-    p.set_defaults(handler=commands.plot_command, parser=p)
+    p.set_defaults(handler=plot_command, parser=p)
     return parser
 
+
+def _lazy(module: str, function: str):
+    """A handler that imports ``module`` only when its command runs."""
+    def handler(args):
+        import importlib
+
+        return getattr(importlib.import_module(module), function)(args)
+
+    return handler
+
+
+# ----------------------------------------------------------------------------- a table command
+
+def run_table(protocol, args):
+    """A table command end to end, top-down; returns the summary.
+
+    check (:mod:`.checks`) -> plan (the protocol) -> resume check, config.json
+    and the folder's files (:mod:`.store`) -> jobs and runs (:mod:`.execution`,
+    each result stored as it arrives) -> summary (the protocol's, with
+    :mod:`.statistics`) -> print -> plots (:mod:`.plots` or the protocol's).
+    """
+    from kac_gym.atomic_write import write_frame_atomic
+    from kac_gym.benchmarks import checks, execution, store
+
+    request = checks.check_table(args, protocol)
+    table = protocol.plan(args, request)
+    out = request.out
+    try:
+        store.check_config(out, table.command, table.resume_protocol or table.protocol)
+    except store.ConfigMismatch as exc:
+        raise UsageError(str(exc)) from exc
+    runtime = {"workers": args.workers, "backend": args.backend, "address": args.address}
+    store.record_config(out, table.command, table.protocol, runtime, with_sb3=table.with_sb3)
+
+    jobs = execution.build_jobs(table.algos, table.runs, args.seed, table.protocol["agent_args"],
+                                table.protocol["env_args"])
+    total = len(table.algos) * table.runs
+    if table.schedule is not None:
+        jobs = table.schedule(jobs)  # a list: fewer jobs than algos x runs when it drops some
+        total = len(jobs)
+    file_algos = table.file_algos or table.algos
+    results = store.ResultsStore(out, table.spec, execution.protocol_run(
+        file_algos, table.protocol["runs"], args.seed))
+    try:
+        done = results.open()
+    except store.CsvHeaderMismatch as exc:
+        raise UsageError(f"{exc}; these are not this command's files: choose another --out") from exc
+    ours = set(table.algos)
+    done = {key for key in done if key[0] in ours and key[1] < table.runs}  # of these jobs
+    if table.schedule is not None:
+        done &= {job.key for job in jobs}
+    ran = execution.run_jobs(
+        jobs, total, table.task, table.params, done=done, record=results.record,
+        workers=args.workers, backend=args.backend, address=args.address,
+        progress=not args.quiet, desc=table.command,
+        warm_algos=table.algos if table.warm_algos is None else table.warm_algos,
+        warmup_params=table.warmup_params)
+    store.record_compile_times(out, table.command, ran.kernels)
+
+    runs, trials = results.finalize(file_algos)
+    summary = table.summarize(runs, trials, file_algos)
+    summary_path = results.path("summary")
+    write_frame_atomic(summary_path, summary)
+    print(f"\n{table.title}\n{table.format_table(summary)}\n")
+    written = [results.path("runs"), results.path("trials"), summary_path,
+               *(results.trajectory_path(algo) for algo in file_algos), out / "config.json"]
+    if not args.no_plots and table.plot is not None:
+        written += _plot_quietly(table.plot, out)
+    store.log_written(out, written)
+    return summary
+
+
+def _plot_quietly(plot, out: Path) -> list[Path]:
+    """``plot(out)``'s files; if matplotlib is missing, warn and go on."""
+    from kac_gym.benchmarks.plots import MatplotlibMissing
+
+    try:
+        return plot(out)
+    except MatplotlibMissing as exc:
+        warnings.warn(f"{exc}; skipping plots", stacklevel=2)
+        return []
+
+
+def plot_command(args) -> None:
+    """``kac-bench plot DIR``: every protocol's plots (and SB3 summaries), then a sweep's."""
+    from kac_gym.benchmarks import protocols
+    from kac_gym.benchmarks.plots import MatplotlibMissing
+
+    out = Path(args.dir)
+    if not out.is_dir():
+        raise UsageError(f"{args.dir} is not a folder")
+    files = []
+    try:
+        for name in protocols.TABLES:
+            files += protocols.load(name).plot_folder(out)
+        if (out / "sweep_summary.csv").exists():
+            from kac_gym.benchmarks.sweep.plots import plot_sweep
+
+            files += plot_sweep(out)
+    except MatplotlibMissing as exc:
+        raise UsageError(str(exc)) from exc
+    if not files:
+        raise UsageError(f"no kac-bench CSVs to plot in {args.dir}")
+    for path in files:
+        print(path)
+
+
+# ----------------------------------------------------------------------------- main
 
 class _StderrHandler(logging.StreamHandler):
     """Writes to the current ``sys.stderr`` (which tests and tools may replace)."""
@@ -182,7 +260,9 @@ def _setup_logging(quiet: bool) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``kac-bench`` console script."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    command = next((a for a in argv if not a.startswith("-")), None)
+    parser = build_parser(command)
     args = parser.parse_args(argv)
     if getattr(args, "workers", 0) is None:
         args.workers = _default_workers()

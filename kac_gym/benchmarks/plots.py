@@ -1,10 +1,8 @@
-"""Plots of an output folder, regenerated from its CSVs (PNG and SVG).
+"""Plots of the paper's tables, regenerated from an output folder's CSVs (PNG and SVG).
 
-- ``<p>_trials_to_success``: box plot of trials to success per algorithm
+- ``cartpole_trials_to_success``: box plot of trials to success per algorithm
   (successful runs); for acrobot ``acrobot_steps_per_success`` (steps of the
   successful trials).
-- SB3 comparisons (``sb3_cartpole``, ``sb3_acrobot``): the success curve and
-  the cost plot of ``sb3_plots``, and ``<p>_env_steps_to_success``.
 - ``<p>_learning_curve``: steps per trial against the trial index, median and
   quartiles over runs. A run that stopped at its success counts as balancing
   for the remaining trials (it would); a run that stopped otherwise drops out.
@@ -12,6 +10,8 @@
   (cart-pole: angle and position; acrobot: theta1 and theta2) over time.
 
 matplotlib is an optional extra, imported lazily with the Agg backend.
+:func:`pyplot`, :func:`save` and :func:`box` are shared with the protocols'
+own plots (``protocols/sb3_plots``, ``protocols/gym_report``) and the sweep's.
 """
 
 from pathlib import Path
@@ -19,7 +19,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-PREFIXES = ("cartpole", "acrobot", "sb3_cartpole", "sb3_acrobot")
 FORMATS = ("png", "svg")
 
 
@@ -27,7 +26,7 @@ class MatplotlibMissing(ImportError):
     """matplotlib is not installed."""
 
 
-def _pyplot():
+def pyplot():
     """matplotlib.pyplot with the Agg backend, or ``MatplotlibMissing``."""
     try:
         import matplotlib
@@ -40,7 +39,7 @@ def _pyplot():
     return plt
 
 
-def _save(fig, out: Path, name: str) -> list[Path]:
+def save(fig, out: Path, name: str) -> list[Path]:
     """Save ``fig`` as ``name`` in every format; close it."""
     paths = []
     for fmt in FORMATS:
@@ -56,31 +55,27 @@ def _algo_order(runs: pd.DataFrame) -> list[str]:
     return list(dict.fromkeys(runs["algo"]))
 
 
-def plot_directory(out: Path, prefixes=None) -> list[Path]:
-    """Write every plot that the CSVs in ``out`` allow; return the files written."""
-    plt = _pyplot()
+def plot_tables(out: Path, prefix: str) -> list[Path]:
+    """Every plot of the table ``prefix`` (``cartpole`` or ``acrobot``) that ``out`` allows."""
+    plt = pyplot()
     out = Path(out)
-    files = []
-    for prefix in prefixes or PREFIXES:
-        runs_path = out / f"{prefix}_runs.csv"
-        if not runs_path.exists():
-            continue
-        runs = pd.read_csv(runs_path)
-        if runs.empty:
-            continue
-        trials_path = out / f"{prefix}_trials.csv"
-        trials = pd.read_csv(trials_path) if trials_path.exists() else None
-        if prefix == "acrobot":
-            files += _acrobot_plots(plt, out, runs, trials)
-        elif prefix.startswith("sb3_"):
-            files += _comparison_plots(plt, out, prefix, runs, trials)
-        else:
-            files += _trials_plots(plt, out, prefix, runs, trials)
+    runs_path = out / f"{prefix}_runs.csv"
+    if not runs_path.exists():
+        return []
+    runs = pd.read_csv(runs_path)
+    if runs.empty:
+        return []
+    trials_path = out / f"{prefix}_trials.csv"
+    trials = pd.read_csv(trials_path) if trials_path.exists() else None
+    if prefix == "acrobot":
+        files = _acrobot_plots(plt, out, runs, trials)
+    else:
+        files = _trials_plots(plt, out, prefix, runs, trials)
     plt.close("all")
     return files
 
 
-def _box(plt, data: dict, ylabel: str, title: str, log: bool = False):
+def box(plt, data: dict, ylabel: str, title: str, log: bool = False):
     """A box plot of one sample per algorithm (empty samples shown as gaps)."""
     fig, ax = plt.subplots(figsize=(6, 4))
     labels = list(data)
@@ -122,17 +117,13 @@ def _learning_curve(plt, curves: dict, ylabel: str, title: str):
 
 
 def _trials_plots(plt, out: Path, prefix: str, runs: pd.DataFrame, trials) -> list[Path]:
-    """Plots of a runs-until-success table (cart-pole, SB3)."""
+    """Plots of a runs-until-success table (cart-pole)."""
     files = []
     algos = _algo_order(runs)
     ok = runs[runs["success"].astype(bool)]
     data = {a: ok.loc[ok["algo"] == a, "trials"].to_numpy() for a in algos}
-    fig = _box(plt, data, "trials to success", f"{prefix}: trials to success (successful runs)")
-    files += _save(fig, out, f"{prefix}_trials_to_success")
-    if prefix.startswith("sb3"):
-        data = {a: ok.loc[ok["algo"] == a, "env_steps"].to_numpy() for a in algos}
-        fig = _box(plt, data, "env steps to success", f"{prefix}: env steps to success", log=True)
-        files += _save(fig, out, f"{prefix}_env_steps_to_success")
+    fig = box(plt, data, "trials to success", f"{prefix}: trials to success (successful runs)")
+    files += save(fig, out, f"{prefix}_trials_to_success")
     if trials is not None and not trials.empty:
         curves = {}
         for algo in algos:
@@ -141,28 +132,11 @@ def _trials_plots(plt, out: Path, prefix: str, runs: pd.DataFrame, trials) -> li
             curves[algo] = _curve_matrix(trials[trials["algo"] == algo], "run", carry)
         fig = _learning_curve(plt, curves, "steps per trial",
                               f"{prefix}: steps per trial (median, quartiles over runs)")
-        files += _save(fig, out, f"{prefix}_learning_curve")
+        files += save(fig, out, f"{prefix}_learning_curve")
     if prefix == "cartpole":
         files += _trajectory_plot(plt, out, prefix, algos, [
             ("theta", "pole angle (deg)", np.degrees), ("x", "cart position (m)", None)])
     return files
-
-
-def _comparison_plots(plt, out: Path, prefix: str, runs: pd.DataFrame, trials) -> list[Path]:
-    """Plots of an SB3 comparison (``sb3_plots``), plus env steps to the first success."""
-    from kac_gym.benchmarks.sb3_plots import plot_comparison
-    from kac_gym.benchmarks.sb3_report import comparison_protocol
-
-    protocol = comparison_protocol(out, prefix.removeprefix("sb3_"))
-    if protocol is None:
-        return []
-    files = plot_comparison(plt, out, prefix, runs, trials, protocol, _save)
-    algos = [a for a in protocol["algos"] if a in set(runs["algo"])]
-    ok = runs[runs["success"].astype(bool)]
-    data = {a: ok.loc[ok["algo"] == a, "success_env_steps"].to_numpy() for a in algos}
-    fig = _box(plt, data, "env steps to the first success",
-               f"{prefix}: env steps to the first success (successful runs)", log=True)
-    return files + _save(fig, out, f"{prefix}_env_steps_to_success")
 
 
 def _acrobot_plots(plt, out: Path, runs: pd.DataFrame, trials) -> list[Path]:
@@ -172,12 +146,12 @@ def _acrobot_plots(plt, out: Path, runs: pd.DataFrame, trials) -> list[Path]:
     if trials is not None and not trials.empty:
         ok = trials[trials["success"].astype(bool)]
         data = {a: ok.loc[ok["algo"] == a, "steps"].to_numpy() for a in algos}
-        fig = _box(plt, data, "steps to the goal", "acrobot: steps of successful trials")
-        files += _save(fig, out, "acrobot_steps_per_success")
+        fig = box(plt, data, "steps to the goal", "acrobot: steps of successful trials")
+        files += save(fig, out, "acrobot_steps_per_success")
         curves = {a: _curve_matrix(trials[trials["algo"] == a], "seed", {}) for a in algos}
         fig = _learning_curve(plt, curves, "steps per trial",
                               "acrobot: steps per trial (median, quartiles over seeds)")
-        files += _save(fig, out, "acrobot_learning_curve")
+        files += save(fig, out, "acrobot_learning_curve")
     files += _trajectory_plot(plt, out, "acrobot", algos, [
         ("theta1", "theta1 (rad)", None), ("theta2", "theta2 (rad)", None)])
     return files
@@ -207,4 +181,4 @@ def _trajectory_plot(plt, out: Path, prefix: str, algos: list[str], panels) -> l
     axes[0].legend(fontsize="small")
     axes[0].set_title(f"{prefix}: states during one trial")
     axes[-1].set_xlabel("time (s)")
-    return _save(fig, out, f"{prefix}_trajectory")
+    return save(fig, out, f"{prefix}_trajectory")

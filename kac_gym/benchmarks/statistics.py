@@ -1,28 +1,30 @@
-"""Summary statistics of benchmark results (pandas, parent process only).
+"""Summary statistics of benchmark results, with 95% confidence intervals.
 
-(The SB3 comparison's measures are in ``sb3_statistics``.)
+- :func:`bootstrap_mean_ci`: percentile bootstrap of the mean (NumPy, a
+  fixed seed, so every rerun gives the same CI): the trials-to-success CIs
+  of Table II, the return CIs of ``kac-bench gym``;
+- :func:`cluster_bootstrap_mean_ci`: the same, resampling whole seeds (the
+  trials of one acrobot seed are one agent's learning curve);
+- :func:`wilson_interval`: a success rate's Wilson score interval;
+- :func:`iqm` / :func:`iqm_ci`: the interquartile mean and its percentile
+  bootstrap CI from ``scipy.stats.bootstrap``, as rliable (Agarwal et al.,
+  NeurIPS 2021) recommends for the SB3 comparison;
+- :func:`number_text` / :func:`paper_cells`: how the printed tables show
+  numbers and the paper's values beside ours.
 
-Trials statistics are over successful runs only; the confidence interval is a
-percentile bootstrap of the mean with a fixed seed, so it is deterministic.
+Parent process only (pandas and scipy are imported here, never by workers).
 """
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 BOOTSTRAP_SEED = 20140706   # fixed: the CI must be the same on every rerun
 BOOTSTRAP_SAMPLES = 10_000
-
-CARTPOLE_SUMMARY_COLUMNS = [
-    "algo", "runs", "successes", "success_rate", "min_trials", "max_trials", "mean_trials",
-    "median_trials", "mean_ci_low", "mean_ci_high", "env_steps", "wall_s",
-]
-ACROBOT_SUMMARY_COLUMNS = [
-    "algo", "seeds", "trials", "successes", "success_rate", "min_steps", "max_steps",
-    "mean_steps", "median_steps", "env_steps", "wall_s",
-]
+LEVEL = 0.95
 
 
-def bootstrap_mean_ci(values, level: float = 0.95, samples: int = BOOTSTRAP_SAMPLES,
+def bootstrap_mean_ci(values, level: float = LEVEL, samples: int = BOOTSTRAP_SAMPLES,
                       seed: int = BOOTSTRAP_SEED) -> tuple[float, float]:
     """Percentile bootstrap CI of the mean of ``values`` (NaN, NaN if empty)."""
     x = np.asarray(values, dtype=np.float64)
@@ -35,7 +37,7 @@ def bootstrap_mean_ci(values, level: float = 0.95, samples: int = BOOTSTRAP_SAMP
     return (float(low), float(high))
 
 
-def cluster_bootstrap_mean_ci(values, groups, level: float = 0.95, samples: int = BOOTSTRAP_SAMPLES,
+def cluster_bootstrap_mean_ci(values, groups, level: float = LEVEL, samples: int = BOOTSTRAP_SAMPLES,
                               seed: int = BOOTSTRAP_SEED) -> tuple[float, float]:
     """Percentile bootstrap CI of the pooled mean of ``values``, resampling whole ``groups``.
 
@@ -58,43 +60,56 @@ def cluster_bootstrap_mean_ci(values, groups, level: float = 0.95, samples: int 
     return (float(low), float(high))
 
 
-def _trials_stats(successful_trials: pd.Series) -> dict:
-    """min / max / mean / median and CI of trials to success."""
-    t = successful_trials.to_numpy(dtype=np.float64)
-    if t.size == 0:
-        return dict(min_trials=np.nan, max_trials=np.nan, mean_trials=np.nan,
-                    median_trials=np.nan, mean_ci_low=np.nan, mean_ci_high=np.nan)
-    low, high = bootstrap_mean_ci(t)
-    return dict(min_trials=int(t.min()), max_trials=int(t.max()), mean_trials=float(t.mean()),
-                median_trials=float(np.median(t)), mean_ci_low=low, mean_ci_high=high)
+def wilson_interval(successes: int, n: int, level: float = LEVEL,
+                    z: float | None = None) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (NaN, NaN if ``n == 0``).
+
+    centre = (p + z^2 / 2n) / (1 + z^2 / n), half-width
+    z sqrt(p (1 - p) / n + z^2 / 4n^2) / (1 + z^2 / n), with ``z`` the normal
+    quantile of ``level`` unless given.
+    """
+    if n == 0:
+        return (np.nan, np.nan)
+    if z is None:
+        z = stats.norm.ppf(0.5 + level / 2)
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (max(0.0, centre - half), min(1.0, centre + half))
 
 
-def summarize_runs(runs: pd.DataFrame, algos: list[str]) -> pd.DataFrame:
-    """One row per algorithm (in ``algos`` order) of a runs table (Table II style)."""
-    rows = []
-    for algo in algos:
-        r = runs[runs["algo"] == algo]
-        ok = r[r["success"].astype(bool)]
-        rows.append(dict(algo=algo, runs=len(r), successes=len(ok),
-                         success_rate=len(ok) / len(r) if len(r) else np.nan,
-                         **_trials_stats(ok["trials"]),
-                         env_steps=int(r["env_steps"].sum()), wall_s=round(float(r["wall_s"].sum()), 6)))
-    return pd.DataFrame(rows, columns=CARTPOLE_SUMMARY_COLUMNS)
+def iqm(values) -> float:
+    """Interquartile mean: the mean of the middle 50% (25% trimmed from each end)."""
+    x = np.asarray(values, dtype=np.float64)
+    return float(stats.trim_mean(x, 0.25)) if x.size else np.nan
 
 
-def summarize_acrobot(runs: pd.DataFrame, trials: pd.DataFrame, algos: list[str]) -> pd.DataFrame:
-    """One row per algorithm of the acrobot trials (Table III style)."""
-    rows = []
-    for algo in algos:
-        r = runs[runs["algo"] == algo]
-        t = trials[trials["algo"] == algo]
-        ok = t.loc[t["success"].astype(bool), "steps"].to_numpy(dtype=np.float64)
-        have = ok.size > 0
-        rows.append(dict(
-            algo=algo, seeds=len(r), trials=len(t), successes=int(ok.size),
-            success_rate=ok.size / len(t) if len(t) else np.nan,
-            min_steps=int(ok.min()) if have else np.nan, max_steps=int(ok.max()) if have else np.nan,
-            mean_steps=float(ok.mean()) if have else np.nan,
-            median_steps=float(np.median(ok)) if have else np.nan,
-            env_steps=int(r["env_steps"].sum()), wall_s=round(float(r["wall_s"].sum()), 6)))
-    return pd.DataFrame(rows, columns=ACROBOT_SUMMARY_COLUMNS)
+def iqm_ci(values, level: float = LEVEL) -> tuple[float, float]:
+    """Percentile bootstrap CI of the IQM (``scipy.stats.bootstrap``); NaN if < 2 values.
+
+    With identical values the interval is that value.
+    """
+    x = np.asarray(values, dtype=np.float64)
+    if x.size < 2:
+        return (np.nan, np.nan)
+    if np.all(x == x[0]):
+        return (float(x[0]), float(x[0]))
+    res = stats.bootstrap((x,), lambda s, axis: stats.trim_mean(s, 0.25, axis=axis),
+                          confidence_level=level, n_resamples=BOOTSTRAP_SAMPLES,
+                          method="percentile", rng=np.random.default_rng(BOOTSTRAP_SEED))
+    return (float(res.confidence_interval.low), float(res.confidence_interval.high))
+
+
+def number_text(value, digits: int = 0) -> str:
+    """A number for a printed table, '-' when missing."""
+    if value is None or pd.isna(value):
+        return "-"
+    return f"{value:.{digits}f}"
+
+
+def paper_cells(algo: str, paper: dict | None) -> dict:
+    """The paper's min / max / mean / success for ``algo`` (dashes if absent)."""
+    if paper is None or algo not in paper:
+        return {"paper min/max/mean": "-", "paper success": "-"}
+    lo, hi, mean, rate = paper[algo]
+    return {"paper min/max/mean": f"{lo}/{hi}/{mean}", "paper success": f"{rate:.1%}"}

@@ -21,7 +21,8 @@ import time
 
 import pandas as pd
 
-from kac_gym.benchmarks.atomic_files import log_written, write_frame_atomic
+from kac_gym.atomic_write import write_frame_atomic
+from kac_gym.benchmarks.store import log_written
 
 log = logging.getLogger("kac_bench")
 COLUMNS = ["algo", "path", "steps", "repeats", "wall_s", "steps_per_s", "median_steps_per_s",
@@ -73,8 +74,8 @@ def time_gymnasium(algo: str, steps: int, repeat: int = 1) -> list[float]:
 
 def time_sb3(algo: str, steps: int, hyperparams: dict, repeat: int = 1) -> list[float]:
     """Seconds for ``steps`` steps of SB3 ``learn``, ``repeat`` times (models built outside the timing)."""
-    from kac_gym.benchmarks.bench_envs import make_env
-    from kac_gym.benchmarks.sb3_protocol import build_sb3_model
+    from kac_gym.benchmarks.execution import make_env
+    from kac_gym.benchmarks.protocols.sb3_models import build_sb3_model
 
     def prepare(n):
         model = build_sb3_model(algo, make_env("cartpole", 12000), 0, hyperparams)
@@ -113,7 +114,7 @@ def run_throughput(args, algos: list[str], out) -> pd.DataFrame:
     plan += [(a, "gymnasium", args.gym_steps) for a in algos]
     hyperparams = {}
     if args.sb3_steps:
-        from kac_gym.benchmarks.sb3_hyperparams import load_hyperparams
+        from kac_gym.benchmarks.protocols.sb3_models import load_hyperparams
 
         hyperparams = load_hyperparams("cartpole", ["sac", "ppo"], args.hyperparams)
         plan += [("sac", "sb3", args.sb3_steps), ("ppo", "sb3", args.sb3_steps)]
@@ -137,3 +138,19 @@ def run_throughput(args, algos: list[str], out) -> pd.DataFrame:
           + table.to_string(index=False, float_format=lambda v: f"{v:,.3g}") + "\n")
     log_written(out, [out / "throughput.csv"])
     return table
+
+
+def throughput_command(args) -> None:
+    """``kac-bench throughput``: check the options, then time every path."""
+    from kac_gym.agents import ALGOS
+    from kac_gym.benchmarks.checks import (parse_algos, prepare_out_dir, require_module,
+                                           require_positive, require_range)
+
+    algos = parse_algos(args.algos, list(ALGOS))
+    require_positive(compiled_steps=args.compiled_steps, gym_steps=args.gym_steps, repeat=args.repeat)
+    require_range("sb3_steps", args.sb3_steps, 0)
+    require_range("numpy_steps", args.numpy_steps, 0)
+    if args.sb3_steps:
+        require_module("stable_baselines3", "sb3", "the SB3 rows (or pass --sb3-steps 0)")
+    out = prepare_out_dir(args.out, getattr(args, "cleanup", None))
+    run_throughput(args, algos, out)

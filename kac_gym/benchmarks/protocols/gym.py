@@ -1,5 +1,12 @@
 """``kac-bench gym``: any Gymnasium env with a Box action, evaluation-return protocol.
 
+Same machinery as the other table commands: ``config.json`` protocol check,
+run-major jobs with ``run_seed`` seeds, the results store (``gym_runs.csv``
+one row per run, ``gym_trials.csv`` one row per evaluation point), a summary
+with 95% CIs and the learning-curve plot (:mod:`.gym_report`). Algorithms may
+be added to a folder by later invocations (SB3's and ours are run apart).
+
+
 A run trains one algorithm for ``budget`` env steps on ``gymnasium.make(env_id)``
 and, every ``eval_every`` env steps, evaluates the deterministic policy on
 ``eval_episodes`` episodes of a separate env reset with held-out seeds (the
@@ -25,8 +32,11 @@ import time
 
 import numpy as np
 
-from kac_gym.benchmarks.results_store import OutputSpec
-from kac_gym.benchmarks.run_result import Job, RunResult
+from kac_gym.benchmarks.checks import UsageError
+from kac_gym.benchmarks.execution import Job, RunResult, TableRun
+from kac_gym.benchmarks.store import OutputSpec
+
+DEFAULT_ALGOS = "kac,fast-ahc,ac,sac,ppo"
 
 GYM_PREFIX = "gym"
 RUN_COLUMNS = ["algo", "run", "seed", "success", "trials", "env_steps", "final_return",
@@ -135,7 +145,7 @@ def _learn_sb3(job: Job, env, eval_env, seeds, params, log: EvalLog):
     """An SB3 algorithm: one learn(budget) with an evaluating callback."""
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from kac_gym.benchmarks.sb3_protocol import build_sb3_model
+    from kac_gym.benchmarks.protocols.sb3_models import build_sb3_model
 
     hyper = dict(params["hyperparams"][job.algo])
     normalize = bool(hyper.pop("normalize", False))
@@ -174,3 +184,149 @@ def _learn_sb3(job: Job, env, eval_env, seeds, params, log: EvalLog):
     model.learn(total_timesteps=params["budget"], callback=callback)
     train_wall = time.perf_counter() - callback.t0 - callback.eval_wall
     return int(model.num_timesteps), train_wall
+
+
+# ----------------------------------------------------------------------------- the command
+
+def add_arguments(p) -> None:
+    """The options of ``kac-bench gym``."""
+    p.add_argument("--env", required=True, help="Gymnasium env id, e.g. Pendulum-v1")
+    p.add_argument("--runs", type=int, default=10, help="runs per algorithm (default: 10)")
+    p.add_argument("--budget", type=int, default=100_000, help="env steps per run (default: 100000)")
+    p.add_argument("--eval-every", type=int, default=None,
+                   help="env steps between evaluations (default: budget / 20)")
+    p.add_argument("--eval-episodes", type=int, default=10,
+                   help="deterministic evaluation episodes, held-out seeds (default: 10)")
+    p.add_argument("--target", type=float, default=None,
+                   help="evaluation return that counts as reached (default: -250 on "
+                        "Pendulum-v1, 90 on MountainCarContinuous-v0, none otherwise)")
+    p.add_argument("--hyperparams", default=None,
+                   help="SB3 hyperparameter file (default: the committed kac_gym/benchmarks/sb3_hyperparams.toml)")
+
+
+def _eval_every(args) -> int:
+    return args.eval_every if args.eval_every is not None else max(1, args.budget // 20)
+
+
+def counts(args) -> dict:
+    """Options that must be >= 1."""
+    return {"runs": args.runs, "budget": args.budget, "eval_every": _eval_every(args),
+            "eval_episodes": args.eval_episodes}
+
+
+def known_algos() -> list[str]:
+    """SB3's algorithms and the kac_gym agents."""
+    from kac_gym.agents import ALGOS
+    from kac_gym.benchmarks.protocols.sb3_models import SB3_ALGOS
+
+    return [*SB3_ALGOS, *ALGOS]
+
+
+def hyperparams_env(args) -> str:
+    """The section of the SB3 hyperparameter file: the env id."""
+    return args.env
+
+
+def env_factory(args, env_args: dict):
+    """The env of every run, after checking that it exists and has Box spaces."""
+    import gymnasium as gym
+
+    _check_env(args.env, env_args)
+    return lambda: gym.make(args.env, **env_args)
+
+
+def _check_env(env_id: str, env_args: dict):
+    """The env exists and has a Box observation and a Box action."""
+    import gymnasium as gym
+
+    import kac_gym  # noqa: F401
+
+    try:
+        env = gym.make(env_id, **env_args)
+    except (gym.error.Error, TypeError, ValueError) as exc:
+        raise UsageError(f"--env {env_id!r}: {exc}") from exc
+    try:
+        if not isinstance(env.action_space, gym.spaces.Box):
+            raise UsageError(f"--env {env_id!r} has a {type(env.action_space).__name__} action "
+                             "space; kac-bench gym needs a Box action")
+        if not isinstance(env.observation_space, gym.spaces.Box):
+            raise UsageError(f"--env {env_id!r} has a {type(env.observation_space).__name__} "
+                             "observation space; kac-bench gym needs a Box observation")
+    finally:
+        env.close()
+
+
+def plan(args, request) -> TableRun:
+    """The evaluation-return runs of ``--env`` with the checked input."""
+    from kac_gym.benchmarks.protocols.gym_report import format_gym_table, summarize_gym
+
+    every = _eval_every(args)
+    target = args.target if args.target is not None else DEFAULT_TARGETS.get(args.env)
+    # SB3 hyperparameters are recorded per algorithm so that adding algorithms
+    # to a folder (an allowed extension) keeps the stored ones comparable
+    protocol = {"command": "gym", "env": args.env, "runs": args.runs, "budget": args.budget,
+                "eval_every": every, "eval_episodes": args.eval_episodes, "target": target,
+                "seed": args.seed, "algos": request.algos, "agent_args": request.agent_args,
+                "env_args": request.env_args}
+    protocol.update({f"hyperparams_{a}": request.hyperparams[a] for a in request.sb3_algos})
+    out = request.out
+    merged = _extensible(out, protocol)
+    return TableRun(
+        command="gym", spec=GYM_OUTPUT, task=run_gym,
+        params={"env": args.env, "budget": args.budget, "eval_every": every,
+                "eval_episodes": args.eval_episodes, "target": target, "seed": args.seed,
+                "hyperparams": request.hyperparams},
+        protocol=merged, algos=request.algos, runs=args.runs,
+        summarize=lambda runs, trials, algos: summarize_gym(runs, algos),
+        format_table=lambda summary: format_gym_table(summary, target),
+        title=f"{args.env}: runs x {args.budget} env steps, evaluation "
+              f"({args.eval_episodes} deterministic episodes, held-out seeds) every {every} steps",
+        warm_algos=[], file_algos=canonical_order(merged["algos"]),
+        resume_protocol=_extensible(out, protocol, for_check=True),
+        plot=plot_folder, with_sb3=bool(request.sb3_algos))
+
+
+def plot_folder(out) -> list:
+    """The learning curve of a gym folder (:mod:`.gym_report`; pandas stays out of workers)."""
+    from kac_gym.benchmarks.protocols import gym_report
+
+    return gym_report.plot_folder(out)
+
+
+def canonical_order(algos: list[str]) -> list[str]:
+    """Row order of the files: ours, then SB3's, whatever order the runs were added in."""
+    from kac_gym.agents import ALGOS
+    from kac_gym.benchmarks.protocols.sb3_models import SB3_ALGOS
+
+    known = [*ALGOS, *SB3_ALGOS]
+    return sorted(algos, key=lambda a: (known.index(a) if a in known else len(known), a))
+
+
+def _extensible(out, protocol: dict, for_check: bool = False) -> dict:
+    """Keep SB3 hyperparameter entries of algorithms already in the folder but not asked now.
+
+    Adding or leaving out algorithms must not look like a protocol change:
+    the entries of algorithms already in the folder are compared as usual, and
+    with ``for_check`` those of algorithms new to the folder are left out of
+    the comparison (they are recorded).
+    """
+    from kac_gym.benchmarks.store import load_config
+
+    try:
+        entry = load_config(out)["commands"].get("gym")
+    except ValueError:
+        return protocol
+    if entry is None:
+        return protocol
+    stored = entry["protocol"]
+    merged = dict(protocol)
+    if for_check:
+        merged = {k: v for k, v in merged.items() if not k.startswith("hyperparams_") or k in stored}
+    for key, value in stored.items():
+        if key.startswith("hyperparams_") and key not in merged:
+            merged[key] = value
+    stored_algos = stored.get("algos") or []
+    if isinstance(stored.get("runs"), int):
+        merged["runs"] = max(stored["runs"], protocol["runs"])  # fewer runs of some algorithms: fine
+    merged["algos"] = [*stored_algos, *[a for a in protocol["algos"] if a not in stored_algos]]
+    return merged

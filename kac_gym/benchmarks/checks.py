@@ -1,6 +1,11 @@
 """Checks of command-line input, done in the parent before any run starts.
 
-Every failure raises ``UsageError`` with a message that says what to do.
+Every failure raises :class:`UsageError` (exit code 2, an argparse-style
+message that says what to do, no traceback). :func:`check_table` is all the
+checking of a table command (``cartpole``, ``acrobot``, ``sb3``, ``gym``): the
+protocol's counts, ``--algos``, ``--seed``, the backend, ``--agent-arg`` /
+``--env-arg``, the SB3 extra and hyperparameter file, ``--out`` (writable,
+then locked for the whole command), and one probe build of every agent.
 """
 
 import importlib.util
@@ -9,10 +14,15 @@ import json
 import re
 import socket
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 from kac_gym.agents.limits import MAX_STEPS, MAX_TIMESTEPS, MAX_TRIALS
-from kac_gym.benchmarks.usage_error import UsageError
+
+
+class UsageError(Exception):
+    """Bad input found before any work; the message says what to do."""
+
 
 #: largest accepted value of each count option (the agents' own caps: kac_gym.agents.limits)
 OPTION_CAPS = {
@@ -91,19 +101,14 @@ def parse_key_values(items: list[str] | None, option: str, algos: list[str] | No
     return result
 
 
-def kwargs_for(algo: str, agent_args: dict) -> dict:
-    """Keyword arguments of ``algo``: the common ones, then its own."""
-    return {**agent_args.get("*", {}), **agent_args.get(algo, {})}
-
-
 def prepare_out_dir(path: str, cleanup=None) -> Path:
     """Create ``--out`` if needed, check that it is writable and lock it.
 
     ``cleanup`` (a ``contextlib.ExitStack``, the command's) holds the
-    folder's exclusive lock (:mod:`kac_gym.benchmarks.out_lock`) until the
+    folder's exclusive lock (:func:`kac_gym.benchmarks.store.locked_out_dir`) until the
     command ends; a folder locked by another process is a ``UsageError``.
     """
-    from kac_gym.benchmarks.out_lock import locked_out_dir
+    from kac_gym.benchmarks.store import FolderLocked, locked_out_dir
 
     out = Path(path)
     try:
@@ -114,7 +119,10 @@ def prepare_out_dir(path: str, cleanup=None) -> Path:
         raise UsageError(f"cannot write to --out {path!r} ({exc.strerror or exc}); "
                          "choose a writable folder") from exc
     if cleanup is not None:
-        cleanup.enter_context(locked_out_dir(out))
+        try:
+            cleanup.enter_context(locked_out_dir(out))
+        except FolderLocked as exc:
+            raise UsageError(str(exc)) from None
     return out
 
 
@@ -173,6 +181,7 @@ def check_ray_address(address: str) -> None:
 def probe_agents(algos: list[str], env_factory, agent_args: dict) -> None:
     """Build each agent once (seed 0) so bad hyperparameters fail before any run."""
     from kac_gym.agents import make_agent
+    from kac_gym.benchmarks.execution import kwargs_for
 
     for algo in algos:
         try:
@@ -186,3 +195,76 @@ def probe_agents(algos: list[str], env_factory, agent_args: dict) -> None:
             raise UsageError(f"bad --agent-arg for {algo}: {exc}") from exc
         finally:
             env.close()
+
+
+# ----------------------------------------------------------------------------- a table command
+
+@dataclass
+class Request:
+    """The checked input of a table command, as its protocol's ``plan`` receives it."""
+
+    algos: list[str]
+    agent_args: dict            # {"*": {...}, algo: {...}} (parse_key_values)
+    env_args: dict
+    out: Path                   # created, writable and locked
+    sb3_algos: list[str]        # the SB3 algorithms among algos (in algos order)
+    hyperparams: dict           # {sb3 algo: kwargs} from the hyperparameter file
+
+    @property
+    def our_algos(self) -> list[str]:
+        """The kac_gym agents and controls among ``algos``."""
+        return [a for a in self.algos if a not in self.sb3_algos]
+
+
+def check_table(args, protocol) -> Request:
+    """Every check of a table command; ``protocol`` is its module (``kac_gym.benchmarks.protocols``).
+
+    Uses the protocol's ``counts(args)`` (options that must be >= 1),
+    ``known_algos()``, ``hyperparams_env(args)`` (the SB3 hyperparameter
+    section, None without SB3 algorithms) and ``env_factory(args, env_args)``
+    (the env the agents are probed on; it may raise ``UsageError`` itself).
+    """
+    require_positive(**protocol.counts(args))
+    algos = parse_algos(args.algos, protocol.known_algos())
+    check_seed(args.seed)
+    check_backend(args.backend, args.workers, args.address)
+    agent_args = parse_key_values(args.agent_arg, "--agent-arg", algos)
+    env_args = parse_key_values(args.env_arg, "--env-arg")
+    out = prepare_out_dir(args.out, getattr(args, "cleanup", None))
+    env_factory = protocol.env_factory(args, env_args)
+    sb3_algos, hyperparams = _sb3_setup(protocol.hyperparams_env(args), args.hyperparams
+                                        if hasattr(args, "hyperparams") else None,
+                                        algos, agent_args)
+    request = Request(algos=algos, agent_args=agent_args, env_args=env_args, out=out,
+                      sb3_algos=sb3_algos, hyperparams=hyperparams)
+    probe_agents(request.our_algos, env_factory, agent_args)
+    return request
+
+
+def _sb3_setup(env: str | None, path: str | None, algos: list[str],
+               agent_args: dict) -> tuple[list[str], dict]:
+    """The SB3 algorithms among ``algos`` and their hyperparameters for ``env``.
+
+    Checks that torch and SB3 are installed, reads the hyperparameter file
+    (``--hyperparams`` or the committed TOML) and refuses ``--agent-arg`` for
+    SB3 algorithms.
+    """
+    if env is None:
+        return [], {}
+    from kac_gym.benchmarks.protocols.sb3_models import (SB3_ALGOS, HyperparamsError,
+                                                         load_hyperparams)
+
+    sb3_algos = [a for a in algos if a in SB3_ALGOS]
+    if not sb3_algos:
+        return sb3_algos, {}
+    require_module("torch", "sb3", "SB3 algorithms (" + ", ".join(sb3_algos) + ")")
+    require_module("stable_baselines3", "sb3", "SB3 algorithms (" + ", ".join(sb3_algos) + ")")
+    try:
+        hyperparams = load_hyperparams(env, sb3_algos, path)
+    except HyperparamsError as exc:
+        raise UsageError(str(exc)) from exc
+    bad = sorted(set(agent_args) - {"*"} & set(sb3_algos))
+    if bad:
+        raise UsageError(f"--agent-arg applies to kac_gym agents only, not {bad}; "
+                         "edit the hyperparameter file instead")
+    return sb3_algos, hyperparams

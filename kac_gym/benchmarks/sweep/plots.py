@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from kac_gym.benchmarks.plots import _pyplot, _save
+from kac_gym.benchmarks.plots import pyplot, save
 
 STAT_COLUMNS_START = "algo"
 
@@ -59,7 +59,7 @@ def _numeric(series: pd.Series) -> bool:
 
 def plot_sweep(out: Path) -> list[Path]:
     """Write the sweep plots of ``out``; return the files."""
-    plt = _pyplot()
+    plt = pyplot()
     out = Path(out)
     summary = pd.read_csv(out / "sweep_summary.csv", keep_default_na=False,
                           na_values=[""])
@@ -102,7 +102,7 @@ def plot_sweep(out: Path) -> list[Path]:
         ax.set_title(f"{out.name}: {ylabel} (95% CI)")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small")
-        files += _save(fig, out, f"sweep_{column}")
+        files += save(fig, out, f"sweep_{column}")
     if len(swept) == 2:
         for column, ylabel, _, _ in metrics:
             files += _heatmap(plt, out, summary, swept, algos, column, ylabel)
@@ -153,7 +153,7 @@ def _panels(plt, out, summary, x_key, other_keys, algos, column, ylabel, lo, hi)
     axes[0][0].legend(fontsize="small")
     fig.suptitle(f"{out.name}: {ylabel} against {x_key} (95% CI)")
     fig.tight_layout()
-    return _save(fig, out, f"sweep_{column}_vs_{x_key.split('.', 1)[1]}")
+    return save(fig, out, f"sweep_{column}_vs_{x_key.split('.', 1)[1]}")
 
 
 def _heatmap(plt, out, summary, swept, algos, column, label) -> list[Path]:
@@ -187,7 +187,7 @@ def _heatmap(plt, out, summary, swept, algos, column, label) -> list[Path]:
         ax.set_title(algo)
     fig.colorbar(image, ax=list(axes[0]), label=label, shrink=0.8)
     fig.suptitle(f"{out.name}: {label}")
-    return _save(fig, out, f"sweep_heatmap_{column}")
+    return save(fig, out, f"sweep_heatmap_{column}")
 
 
 def sweep_meta(out: Path) -> dict:

@@ -24,17 +24,19 @@ from __future__ import annotations
 
 import json
 import logging
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from kac_gym.benchmarks.atomic_files import log_written, write_frame_atomic, write_json_atomic
-from kac_gym.benchmarks.results_store import ResultsStore
-from kac_gym.benchmarks.run_result import Job, RunResult
-from kac_gym.benchmarks.sweep_config import Cell, SweepConfig
-from kac_gym.benchmarks.usage_error import UsageError
+from kac_gym.atomic_write import write_frame_atomic, write_json_atomic
+from kac_gym.benchmarks.checks import UsageError
+from kac_gym.benchmarks.execution import Job, RunResult
+from kac_gym.benchmarks.store import ResultsStore, log_written
+from kac_gym.benchmarks.sweep.config import Cell, SweepConfig
 
 log = logging.getLogger("kac_bench")
+
+#: the normal quantile of the sweeps' 95% Wilson intervals, as rounded in the committed sweeps
+SWEEP_Z = 1.959964
 
 #: full-covariance critics (an N x N P, O(N^2) per step) are refused above this
 from kac_gym.agents.limits import MAX_FULL_COVARIANCE_CELLS  # noqa: E402
@@ -55,10 +57,10 @@ class SweepJob(Job):
 
 def _protocol_module(protocol: str):
     if protocol == "cartpole":
-        from kac_gym.benchmarks import cartpole_protocol as module
+        from kac_gym.benchmarks.protocols import cartpole as module
 
         return module, module.run_cartpole, module.CARTPOLE_OUTPUT
-    from kac_gym.benchmarks import acrobot_protocol as module
+    from kac_gym.benchmarks.protocols import acrobot as module
 
     return module, module.run_acrobot, module.ACROBOT_OUTPUT
 
@@ -80,7 +82,7 @@ class SweepStore:
     """One ``ResultsStore`` per cell behind the interface ``run_jobs`` uses."""
 
     def __init__(self, out: Path, spec, cells: dict[str, Cell], runs: int, base_seed: int):
-        from kac_gym.benchmarks.table_run import protocol_run
+        from kac_gym.benchmarks.execution import protocol_run
 
         self.stores = {key: ResultsStore(out / "cells" / key, spec,
                                          protocol_run([cell.algo], runs, base_seed))
@@ -115,8 +117,8 @@ def _full_covariance_cells(cell: Cell, env) -> int | None:
 def probe_cells(config: SweepConfig, cells: dict[str, Cell], where: dict[str, str]) -> None:
     """Build every cell's env and agent once (seed 0): bad values fail before any run."""
     from kac_gym.agents import make_agent
-    from kac_gym.benchmarks.bench_envs import make_env
-    from kac_gym.benchmarks.start_state import check_bounds
+    from kac_gym.benchmarks.execution import make_env
+    from kac_gym.benchmarks.sweep.config import check_bounds
 
     steps = config.params.get("success_steps", config.params.get("max_steps"))
     for key, cell in cells.items():
@@ -146,7 +148,7 @@ def probe_cells(config: SweepConfig, cells: dict[str, Cell], where: dict[str, st
 
 def check_resumable(out: Path, record: dict) -> None:
     """Refuse a folder holding another sweep (more runs / more points are fine)."""
-    from kac_gym.benchmarks.run_config import ConfigMismatch, compare_protocols, load_config
+    from kac_gym.benchmarks.store import ConfigMismatch, compare_protocols, load_config
 
     try:
         entry = load_config(out)["commands"].get("sweep")
@@ -173,16 +175,6 @@ def check_resumable(out: Path, record: dict) -> None:
 
 # ----------------------------------------------------------------------------- summary
 
-def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """95% Wilson score interval of a success rate (NaN, NaN if n = 0)."""
-    if n == 0:
-        return (math.nan, math.nan)
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return (max(0.0, centre - half), min(1.0, centre + half))
-
-
 def _setting_text(value) -> str | float | int | bool:
     """A setting as a CSV cell: scalars as they are, lists as JSON."""
     if value is None:
@@ -208,17 +200,18 @@ def summarize_cell(protocol: str, algo: str, runs, trials) -> dict:
     """The statistics of one cell (one algorithm), as a dict of summary columns."""
     import numpy as np
 
-    from kac_gym.benchmarks.statistics import (cluster_bootstrap_mean_ci, summarize_acrobot,
-                                               summarize_runs)
+    from kac_gym.benchmarks.protocols.acrobot import summarize_acrobot
+    from kac_gym.benchmarks.protocols.cartpole import summarize_runs
+    from kac_gym.benchmarks.statistics import cluster_bootstrap_mean_ci, wilson_interval
 
     if protocol == "cartpole":
         row = summarize_runs(runs, [algo]).iloc[0].to_dict()
-        row["success_ci_low"], row["success_ci_high"] = wilson_interval(row["successes"],
-                                                                        row["runs"])
+        row["success_ci_low"], row["success_ci_high"] = wilson_interval(
+            row["successes"], row["runs"], z=SWEEP_Z)
         return row
     row = summarize_acrobot(runs, trials, [algo]).iloc[0].to_dict()
-    row["success_ci_low"], row["success_ci_high"] = wilson_interval(row["successes"],
-                                                                    row["trials"])
+    row["success_ci_low"], row["success_ci_high"] = wilson_interval(
+        row["successes"], row["trials"], z=SWEEP_Z)
     ok = trials[trials["success"].astype(bool)]
     # the trials of one seed are one agent's learning curve: resample seeds, not trials
     row["mean_ci_low"], row["mean_ci_high"] = cluster_bootstrap_mean_ci(
@@ -231,6 +224,19 @@ def summarize_cell(protocol: str, algo: str, runs, trials) -> dict:
 
 
 # ----------------------------------------------------------------------------- the command
+
+def sweep_command(args) -> None:
+    """``kac-bench sweep CONFIG``: check the file and the options, then run the sweep."""
+    from kac_gym.benchmarks.checks import check_backend, check_seed, prepare_out_dir
+    from kac_gym.benchmarks.sweep.config import load_sweep
+
+    config = load_sweep(args.config)
+    check_seed(args.seed)
+    check_backend(args.backend, args.workers, args.address)
+    out = prepare_out_dir(args.out, getattr(args, "cleanup", None))
+    execute_sweep(config, args, out)
+
+
 
 def _point_label(point, swept: list[str], points=()) -> str:
     """A short label of a point: its name and the swept settings that tell apart
@@ -249,9 +255,8 @@ def execute_sweep(config: SweepConfig, args, out: Path):
     """Validate, run (or resume) every cell, write the summaries and plots."""
     import pandas as pd
 
-    from kac_gym.benchmarks.run_config import record_config
-    from kac_gym.benchmarks.runner import run_jobs
-    from kac_gym.benchmarks.seeding import run_seed
+    from kac_gym.benchmarks.execution import run_jobs, run_seed
+    from kac_gym.benchmarks.store import record_config
 
     cells: dict[str, Cell] = {}
     where: dict[str, str] = {}
@@ -290,8 +295,8 @@ def execute_sweep(config: SweepConfig, args, out: Path):
                                               if k != "runs"}}
     log.info("sweep: %d points x %d algorithms = %d distinct cells x %d runs",
              len(config.points), len(config.algos), len(cells), config.runs)
-    run_jobs(jobs, len(cells) * config.runs, run_sweep_job, params, store,
-             workers=args.workers, backend=args.backend,
+    run_jobs(jobs, len(cells) * config.runs, run_sweep_job, params,
+             done=store.open(), record=store.record, workers=args.workers, backend=args.backend,
              address=args.address, progress=not args.quiet, desc="sweep")
 
     stats = {}
@@ -330,7 +335,7 @@ def format_sweep(summary, config: SweepConfig) -> str:
     """A readable table: one line per point and algorithm."""
     import pandas as pd
 
-    from kac_gym.benchmarks.paper_tables import _num
+    from kac_gym.benchmarks.statistics import number_text as _num
 
     labels = {p.index: _point_label(p, config.swept, config.points) for p in config.points}
     unit = "trials" if config.protocol == "cartpole" else "steps"
@@ -354,7 +359,7 @@ def plot_sweep_quietly(out: Path) -> list[Path]:
     import warnings
 
     from kac_gym.benchmarks.plots import MatplotlibMissing
-    from kac_gym.benchmarks.sweep_plots import plot_sweep
+    from kac_gym.benchmarks.sweep.plots import plot_sweep
 
     try:
         return plot_sweep(out)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from kac_gym.benchmarks.atomic_files import write_frame_atomic
+from kac_gym.atomic_write import write_frame_atomic
 from kac_gym.envs.acrobot_dynamics import INTEGRATOR_MODES, make_acrobot_params
 from kac_gym.envs.acrobot_energy import acrobot_energy, unforced_energy
 
@@ -47,9 +47,9 @@ def run_energy_check(theta1: float, steps: int, out: Path, plots: bool = True) -
         log.info(f"{name:>12}: E(0) = {e.iloc[0]:.3f} J, E(end) = {e.iloc[-1]:.3f} J, "
                  f"max {e.max():.3f} J (upright at rest: {upright:.1f} J)")
     if plots:
-        from kac_gym.benchmarks.plots import _pyplot, _save
+        from kac_gym.benchmarks.plots import pyplot, save
 
-        plt = _pyplot()
+        plt = pyplot()
         fig, ax = plt.subplots(figsize=(7, 4))
         for name in INTEGRATOR_MODES:
             ax.plot(frame["time_s"], frame[name], label=name)
@@ -59,6 +59,23 @@ def run_energy_check(theta1: float, steps: int, out: Path, plots: bool = True) -
         ax.set_title(f"Unforced acrobot from theta1 = {theta1} rad, at rest")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small")
-        files += _save(fig, out, "energy")
+        files += save(fig, out, "energy")
         plt.close(fig)
     return files
+
+
+def energy_command(args) -> None:
+    """``kac-bench energy``: check the options, write the table and the plot."""
+    from kac_gym.benchmarks.checks import UsageError, prepare_out_dir, require_positive
+    from kac_gym.benchmarks.plots import MatplotlibMissing
+
+    require_positive(steps=args.steps)
+    if not (math.isfinite(args.theta1) and abs(args.theta1) <= math.pi):
+        raise UsageError(f"--theta1 must be a finite angle in [-pi, pi], got {args.theta1}")
+    out = prepare_out_dir(args.out)
+    try:
+        files = run_energy_check(args.theta1, args.steps, out, plots=not args.no_plots)
+    except MatplotlibMissing as exc:
+        raise UsageError(str(exc)) from exc
+    for path in files:
+        log.info(f"wrote {path}")

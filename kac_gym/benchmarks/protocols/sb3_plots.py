@@ -1,5 +1,7 @@
 """Plots of an SB3 comparison folder (``sb3_cartpole`` / ``sb3_acrobot``), from its CSVs.
 
+Three plots per comparison (PNG and SVG):
+
 - ``<p>_success_curve``: success against env steps, the median and the
   interquartile band over runs, one line per algorithm. Cart-pole: the
   length of the last finished episode (a run that stopped at its success
@@ -8,7 +10,9 @@
   (an episode cut by the budget is left out, as in the goal fractions).
 - ``<p>_cost``: the fraction of runs solved (first success) against the
   wall-clock seconds and the CPU seconds since the run started (log x):
-  the same successes, priced in compute.
+  the same successes, priced in compute;
+- ``<p>_env_steps_to_success``: box plot of the env steps to the first
+  success (successful runs).
 """
 
 import warnings
@@ -21,9 +25,36 @@ GRID_POINTS = 200
 WINDOW = 10      # acrobot: episodes in the running mean
 
 
-def plot_comparison(plt, out: Path, prefix: str, runs: pd.DataFrame, trials, protocol: dict,
-                    save) -> list[Path]:
-    """Both plots of one comparison; ``save(fig, out, name)`` writes a figure."""
+def plot_comparison_folder(out: Path, envs) -> list[Path]:
+    """Every plot of the comparisons ``sb3_<env>`` (``envs``) found in ``out``; the files written."""
+    from kac_gym.benchmarks.plots import pyplot
+
+    plt = pyplot()
+    out = Path(out)
+    files = []
+    for env in envs:
+        prefix = f"sb3_{env}"
+        runs_path = out / f"{prefix}_runs.csv"
+        if not runs_path.exists():
+            continue
+        runs = pd.read_csv(runs_path)
+        if runs.empty:
+            continue
+        trials_path = out / f"{prefix}_trials.csv"
+        trials = pd.read_csv(trials_path) if trials_path.exists() else None
+        files += _comparison_plots(plt, out, prefix, runs, trials)
+    plt.close("all")
+    return files
+
+
+def _comparison_plots(plt, out: Path, prefix: str, runs: pd.DataFrame, trials) -> list[Path]:
+    """The success curve, the cost plot and env steps to the first success of one comparison."""
+    from kac_gym.benchmarks.plots import box, save
+    from kac_gym.benchmarks.protocols.sb3_report import comparison_protocol
+
+    protocol = comparison_protocol(out, prefix.removeprefix("sb3_"))
+    if protocol is None:
+        return []
     algos = [a for a in protocol["algos"] if a in set(runs["algo"])]
     files = []
     if trials is not None and not trials.empty:
@@ -31,7 +62,11 @@ def plot_comparison(plt, out: Path, prefix: str, runs: pd.DataFrame, trials, pro
         files += save(fig, out, f"{prefix}_success_curve")
     fig = cost_figure(plt, runs, algos, protocol)
     files += save(fig, out, f"{prefix}_cost")
-    return files
+    ok = runs[runs["success"].astype(bool)]
+    data = {a: ok.loc[ok["algo"] == a, "success_env_steps"].to_numpy() for a in algos}
+    fig = box(plt, data, "env steps to the first success",
+              f"{prefix}: env steps to the first success (successful runs)", log=True)
+    return files + save(fig, out, f"{prefix}_env_steps_to_success")
 
 
 def episode_curve(steps: np.ndarray, values: np.ndarray, grid: np.ndarray,

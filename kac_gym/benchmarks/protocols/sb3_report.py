@@ -1,4 +1,4 @@
-"""The measures of the SB3 comparison, per algorithm, with 95% confidence intervals.
+"""The SB3 comparison's summary: its measures per algorithm, with 95% confidence intervals.
 
 Success rate within the budget: the Wilson score interval. Every other
 measure is aggregated over runs with the interquartile mean (IQM, the mean
@@ -13,15 +13,24 @@ seconds) are over the runs that succeeded (the others have none; their
 number is the success rate). Acrobot goal fractions count complete episodes
 only (an episode cut by the budget is dropped), over the whole budget and
 over the episodes that end in its last 10%.
+
+``kac-bench sb3`` writes the summary when every run is done; ``kac-bench plot
+DIR`` writes it again from whatever runs are finished
+(:func:`report_directory`), so a comparison stopped part-way (Ctrl-C, a kill,
+a deadline) still gets its table, with the number of finished runs of each
+algorithm in the ``runs`` column. (Wilson, IQM and the bootstrap are in
+:mod:`kac_gym.benchmarks.statistics`.)
 """
+
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
-BOOTSTRAP_SEED = 20140706   # fixed: the CIs must be the same on every rerun
-BOOTSTRAP_SAMPLES = 10_000
-LEVEL = 0.95
+from kac_gym.benchmarks.statistics import iqm, iqm_ci, wilson_interval
+from kac_gym.atomic_write import write_frame_atomic
+from kac_gym.benchmarks.store import ResultsStore, load_config
+
 LAST_FRACTION = 0.1          # "the last 10% of the budget"
 
 RUN_MEASURES = {             # summary name: column of the runs CSV (successful runs only?)
@@ -32,39 +41,6 @@ RUN_MEASURES = {             # summary name: column of the runs CSV (successful 
     "steps_per_s": ("steps_per_s", False),
 }
 ACROBOT_MEASURES = ("goal_fraction", "goal_fraction_last10")
-
-
-def wilson_interval(successes: int, n: int, level: float = LEVEL) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (NaN, NaN if ``n == 0``)."""
-    if n == 0:
-        return (np.nan, np.nan)
-    z = stats.norm.ppf(0.5 + level / 2)
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return (max(0.0, centre - half), min(1.0, centre + half))
-
-
-def iqm(values) -> float:
-    """Interquartile mean: the mean of the middle 50% (25% trimmed from each end)."""
-    x = np.asarray(values, dtype=np.float64)
-    return float(stats.trim_mean(x, 0.25)) if x.size else np.nan
-
-
-def iqm_ci(values, level: float = LEVEL) -> tuple[float, float]:
-    """Percentile bootstrap CI of the IQM (``scipy.stats.bootstrap``); NaN if < 2 values.
-
-    With identical values the interval is that value.
-    """
-    x = np.asarray(values, dtype=np.float64)
-    if x.size < 2:
-        return (np.nan, np.nan)
-    if np.all(x == x[0]):
-        return (float(x[0]), float(x[0]))
-    res = stats.bootstrap((x,), lambda s, axis: stats.trim_mean(s, 0.25, axis=axis),
-                          confidence_level=level, n_resamples=BOOTSTRAP_SAMPLES,
-                          method="percentile", rng=np.random.default_rng(BOOTSTRAP_SEED))
-    return (float(res.confidence_interval.low), float(res.confidence_interval.high))
 
 
 def goal_fractions(trials: pd.DataFrame, budget: int, episode_steps: int) -> pd.DataFrame:
@@ -144,3 +120,51 @@ def _cell(row: pd.Series, measure: str) -> str:
     if not np.isfinite(low):
         return f"{value:.3g}"
     return f"{value:.3g} [{low:.3g}, {high:.3g}]"
+
+
+def comparison_protocol(out: Path, env: str) -> dict | None:
+    """The recorded protocol of ``sb3_<env>`` in ``out/config.json`` (None if absent)."""
+    entry = load_config(out)["commands"].get(f"sb3_{env}")
+    return entry["protocol"] if entry else None
+
+
+def summarize_protocol(runs: pd.DataFrame, trials: pd.DataFrame, protocol: dict) -> pd.DataFrame:
+    """The comparison's summary (one row per algorithm of the protocol)."""
+    return summarize_comparison(runs, trials, protocol["algos"], env=protocol["env"],
+                                budget=protocol["budget"],
+                                episode_steps=protocol["episode_steps"])
+
+
+def title(protocol: dict) -> str:
+    """The heading printed above the table."""
+    stop = (f"until the first {protocol['episode_steps']}-step episode or the budget"
+            if protocol["env"] == "cartpole"
+            else "episodes from rest for the whole budget")
+    return (f"{protocol['env']}: budget {protocol['budget']} env steps per run, {stop}; "
+            "success k/n [Wilson 95% CI]; other cells IQM [bootstrap 95% CI] over runs "
+            "(first-success measures over successful runs)")
+
+
+def report_directory(out: Path, envs, sb3_output) -> list[Path]:
+    """Sort the CSVs of every SB3 comparison in ``out``; write and print its summary.
+
+    ``envs``: the comparisons to look for; ``sb3_output(env)``: their files.
+    """
+    out = Path(out)
+    written = []
+    for env in envs:
+        protocol = comparison_protocol(out, env) if (out / "config.json").exists() else None
+        spec = sb3_output(env)
+        if protocol is None or not (out / f"{spec.prefix}_runs.csv").exists():
+            continue
+        store = ResultsStore(out, spec)
+        store.open()
+        runs, trials = store.finalize(protocol["algos"])
+        if runs.empty:
+            continue
+        summary = summarize_protocol(runs, trials, protocol)
+        path = store.path("summary")
+        write_frame_atomic(path, summary)
+        print(f"\n{title(protocol)}\n{format_comparison(summary, env)}\n")
+        written.append(path)
+    return written

@@ -31,7 +31,7 @@ A *setting* is ``NAMESPACE.KEY``:
 - ``env.KEY``: an env constructor argument (``friction``, ``goal``, ...);
 - ``reset.low`` / ``reset.high``: the bounds of the uniform start state
   (two numbers, for every state variable), applied to every trial
-  (:mod:`kac_gym.benchmarks.start_state`).
+  (:func:`check_bounds`).
 
 Points = grid product x explicit points (either may be absent, not both);
 later values override earlier ones (fixed < grid < point).
@@ -48,7 +48,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from kac_gym.benchmarks.usage_error import UsageError
+from kac_gym.benchmarks.checks import UsageError
 
 PROTOCOLS = {
     "cartpole": {"runs": 100, "max_trials": 2000, "success_steps": 12000},
@@ -196,7 +196,7 @@ def _check_reset_value(key: str, value, where: str) -> None:
 
 
 def _int_option(raw: dict, key: str, default: int) -> int:
-    from kac_gym.benchmarks.validation import OPTION_CAPS
+    from kac_gym.benchmarks.checks import OPTION_CAPS
 
     value = raw.get(key, default)
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -294,3 +294,21 @@ def load_sweep(path: str) -> SweepConfig:
         raise UsageError(f"{path}: description must be a string")
     return SweepConfig(path=str(path), protocol=protocol, description=description, algos=algos,
                        params=params, points=points, swept=swept)
+
+
+# ----------------------------------------------------------------------------- start states
+#
+# The paper starts the cart-pole "randomly initialized between [0, 0.5]"
+# (impossible literally: 0.5 rad is outside +-5 deg); the env default is
+# Gymnasium's uniform(-0.05, 0.05) per variable. A sweep cell with
+# ``reset.low`` / ``reset.high`` passes them to
+# ``BaseAgent.learn_trials(reset_options={"low": l, "high": h})``, which
+# starts every trial from uniform(l, h) per variable, as
+# ``env.reset(options=...)`` does.
+
+def check_bounds(reset: dict) -> None:
+    """Both bounds given, low <= high (raises ValueError)."""
+    if set(reset) != {"low", "high"}:
+        raise ValueError("a start state needs both reset.low and reset.high")
+    if not reset["low"] <= reset["high"]:
+        raise ValueError(f"reset.low must be <= reset.high, got {reset['low']} and {reset['high']}")

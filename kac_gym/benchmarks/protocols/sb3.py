@@ -1,4 +1,4 @@
-"""Every algorithm on one protocol and step budget (SB3 baselines and KAC agents).
+"""``kac-bench sb3``: every algorithm on one protocol and step budget (SB3 baselines and ours).
 
 An episode is a trial. Every run has the same budget of env steps:
 
@@ -31,12 +31,12 @@ import time
 
 import numpy as np
 
-from kac_gym.benchmarks.bench_envs import make_env
-from kac_gym.benchmarks.results_store import OutputSpec
-from kac_gym.benchmarks.run_result import Job, RunResult
+from kac_gym.benchmarks.execution import Job, RunResult, TableRun, make_env
+from kac_gym.benchmarks.protocols.sb3_models import OFF_POLICY_ALGOS, SB3_ALGOS, build_sb3_model
+from kac_gym.benchmarks.store import OutputSpec
 
-SB3_ALGOS = ("sac", "td3", "ddpg", "ppo", "a2c")
-OFF_POLICY_ALGOS = ("sac", "td3", "ddpg")   # ~100x slower per step than PPO / A2C here
+DEFAULT_ALGOS = "sac,td3,ddpg,ppo,a2c,kac"
+
 RUN_COLUMNS = ["algo", "run", "seed", "success", "trials", "env_steps", "wall_s", "cpu_s",
                "steps_per_s", "success_trial", "success_env_steps", "success_wall_s",
                "success_cpu_s"]
@@ -146,28 +146,6 @@ def _learn_kac(job: Job, env, params: dict, clock: _Clock):
     return lengths, successes, first
 
 
-def build_sb3_model(algo: str, env, seed: int, hyperparams: dict):
-    """The SB3 model of ``algo`` with the file's hyperparameters (one torch thread)."""
-    import torch
-
-    torch.set_num_threads(1)
-    import stable_baselines3 as sb3
-    from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
-
-    kwargs = dict(hyperparams)
-    policy = kwargs.pop("policy", "MlpPolicy")
-    noise_type = kwargs.pop("noise_type", None)
-    noise_std = kwargs.pop("noise_std", 0.1)
-    if noise_type is not None:
-        n = env.action_space.shape[0]
-        noise_class = {"normal": NormalActionNoise,
-                       "ornstein-uhlenbeck": OrnsteinUhlenbeckActionNoise}[noise_type]
-        kwargs["action_noise"] = noise_class(mean=np.zeros(n), sigma=noise_std * np.ones(n))
-    model_class = {"sac": sb3.SAC, "td3": sb3.TD3, "ddpg": sb3.DDPG, "ppo": sb3.PPO,
-                   "a2c": sb3.A2C}[algo]
-    return model_class(policy, env, seed=seed, device="cpu", verbose=0, **kwargs)
-
-
 def _learn_sb3(job: Job, env, params: dict, clock: _Clock):
     """An SB3 algorithm until the budget (cart-pole: or the first success)."""
     model = build_sb3_model(job.algo, env, job.seed, params["hyperparams"][job.algo])
@@ -222,3 +200,89 @@ def trial_callback(env_name: str, episode_steps: int, budget: int, clock: _Clock
                 self._steps = 0
 
     return TrialCallback()
+
+
+# ----------------------------------------------------------------------------- the command
+
+def add_arguments(p) -> None:
+    """The options of ``kac-bench sb3``."""
+    p.add_argument("--env", choices=["cartpole", "acrobot"], default="cartpole",
+                   help="task: KACCartPole-v0 (episodes end at a failure or after --success-steps) "
+                        "or KACAcrobot-v0 (at the goal or after --max-steps) (default: cartpole)")
+    p.add_argument("--runs", type=int, default=5, help="runs per algorithm (default: 5)")
+    p.add_argument("--off-policy-runs", type=int, default=None,
+                   help="runs of SAC, TD3 and DDPG, which run last (default: --runs)")
+    p.add_argument("--budget", type=int, default=100_000,
+                   help="env steps per run; cart-pole runs stop earlier at their first success, "
+                        "acrobot runs spend it all (default: 100000)")
+    p.add_argument("--success-steps", type=int, default=12000,
+                   help="cart-pole: episode length that is a success (default: 12000)")
+    p.add_argument("--max-steps", type=int, default=300,
+                   help="acrobot: episode length limit (default: 300)")
+    p.add_argument("--hyperparams", default=None,
+                   help="SB3 hyperparameter file (default: the committed kac_gym/benchmarks/sb3_hyperparams.toml)")
+
+
+def _off_policy_runs(args) -> int:
+    return args.runs if args.off_policy_runs is None else args.off_policy_runs
+
+
+def _episode_steps(args) -> int:
+    return args.success_steps if args.env == "cartpole" else args.max_steps
+
+
+def counts(args) -> dict:
+    """Options that must be >= 1."""
+    return {"runs": args.runs, "budget": args.budget, "success_steps": args.success_steps,
+            "max_steps": args.max_steps, "off_policy_runs": _off_policy_runs(args)}
+
+
+def known_algos() -> list[str]:
+    """SB3's algorithms and the kac_gym agents."""
+    from kac_gym.agents import ALGOS
+
+    return [*SB3_ALGOS, *ALGOS]
+
+
+def hyperparams_env(args) -> str:
+    """The section of the SB3 hyperparameter file: the task."""
+    return args.env
+
+
+def env_factory(args, env_args: dict):
+    """The env of every run."""
+    return lambda: make_env(args.env, _episode_steps(args), env_args)
+
+
+def plan(args, request) -> TableRun:
+    """The comparison on ``--env`` with the checked input."""
+    from kac_gym.benchmarks.protocols.sb3_report import format_comparison, summarize_protocol, title
+
+    off_policy_runs = _off_policy_runs(args)
+    command = f"sb3_{args.env}"
+    protocol = {"command": command, "env": args.env, "runs": args.runs,
+                "off_policy_runs": off_policy_runs, "budget": args.budget,
+                "episode_steps": _episode_steps(args), "seed": args.seed,
+                "algos": request.algos, "agent_args": request.agent_args,
+                "env_args": request.env_args, "hyperparams": request.hyperparams}
+    return TableRun(
+        command=command, spec=sb3_output(args.env), task=run_sb3,
+        params={"env": args.env, "budget": args.budget, "episode_steps": _episode_steps(args),
+                "hyperparams": request.hyperparams},
+        protocol=protocol, algos=request.algos, runs=args.runs,
+        schedule=lambda jobs: schedule_jobs(jobs, off_policy_runs),
+        summarize=lambda runs, trials, algos: summarize_protocol(runs, trials, protocol),
+        format_table=lambda summary: format_comparison(summary, args.env),
+        warm_algos=request.our_algos, warmup_params={"budget": 1},
+        title=title(protocol), plot=lambda out: plot_folder(out, [args.env], summaries=False),
+        with_sb3=bool(request.sb3_algos))
+
+
+def plot_folder(out, envs=("cartpole", "acrobot"), summaries: bool = True) -> list:
+    """The comparisons' plots of a folder; with ``summaries``, first rewrite (and print)
+    each comparison's summary from its finished runs (``kac-bench plot DIR``)."""
+    from kac_gym.benchmarks.protocols.sb3_plots import plot_comparison_folder
+    from kac_gym.benchmarks.protocols.sb3_report import report_directory
+
+    files = report_directory(out, envs, sb3_output) if summaries else []
+    return files + plot_comparison_folder(out, envs)

@@ -1,17 +1,24 @@
-"""Summary of ``kac-bench gym`` results (pandas, parent process only).
+"""The report of ``kac-bench gym``: its summary, printed table and learning curve.
 
-One row per algorithm: how many runs reached the target, the final and the
-best evaluation return (mean over runs with a 95% percentile-bootstrap CI of
-that mean, fixed seed), the env steps and the training wall-clock at which
-the runs that reached the target first did (median over those runs), and
-the training cost.
+Summary (pandas, parent process only): one row per algorithm: how many runs
+reached the target, the final and the best evaluation return (mean over runs
+with a 95% percentile-bootstrap CI of that mean, fixed seed), the env steps
+and the training wall-clock at which the runs that reached the target first
+did (median over those runs), and the training cost.
+
+Learning curve: evaluation return against env steps, median and
+interquartile range over runs, one line per algorithm, from
+``gym_trials.csv`` (the evaluation points); the target as a dashed line.
 """
+
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from kac_gym.benchmarks.statistics import bootstrap_mean_ci
 
+GYM_PREFIX = "gym"
 GYM_SUMMARY_COLUMNS = [
     "algo", "runs", "successes", "success_rate", "final_return_mean", "final_ci_low",
     "final_ci_high", "best_return_mean", "best_ci_low", "best_ci_high",
@@ -61,3 +68,48 @@ def format_gym_table(summary: pd.DataFrame, target) -> str:
     if target is not None:
         lines.append(f"(target: mean evaluation return >= {target}; medians over the runs that reached it)")
     return "\n".join(lines)
+
+
+def plot_folder(out) -> list[Path]:
+    """The learning curve of a gym folder, titled from its config.json ([] if none)."""
+    from kac_gym.benchmarks.store import load_config
+
+    out = Path(out)
+    if not (out / f"{GYM_PREFIX}_trials.csv").exists():
+        return []
+    protocol = load_config(out)["commands"].get("gym", {}).get("protocol", {})
+    env_id = protocol.get("env", "gym")
+    return plot_gym(out, title=f"{env_id}: evaluation return, median and IQR over runs",
+                    target=protocol.get("target"))
+
+
+def plot_gym(out: Path, title: str | None = None, target=None) -> list[Path]:
+    """Write ``gym_learning_curve.{png,svg}``; return the files ([] without results)."""
+    from kac_gym.benchmarks.plots import pyplot, save
+
+    out = Path(out)
+    path = out / f"{GYM_PREFIX}_trials.csv"
+    if not path.exists():
+        return []
+    evals = pd.read_csv(path)
+    if evals.empty:
+        return []
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for algo in dict.fromkeys(evals["algo"]):
+        e = evals[evals["algo"] == algo]
+        g = e.groupby("env_steps")["return_mean"]
+        q = g.quantile([0.25, 0.5, 0.75]).unstack()
+        n = e["run"].nunique()
+        line, = ax.plot(q.index, q[0.5], label=f"{algo} ({n} runs)")
+        ax.fill_between(q.index, q[0.25], q[0.75], alpha=0.2, color=line.get_color())
+    if target is not None:
+        ax.axhline(target, color="k", ls="--", lw=0.8, label=f"target {target:g}")
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("evaluation return (mean of 10 episodes)")
+    ax.set_title(title or "evaluation return: median and IQR over runs")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    files = save(fig, out, f"{GYM_PREFIX}_learning_curve")
+    plt.close("all")
+    return files
