@@ -2,6 +2,7 @@
 
 import ast
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -109,3 +110,27 @@ def test_cartpole_command_loads_only_its_route(tmp_path):
     loaded = {m.removeprefix("kac_gym.benchmarks.") for m in loaded} - {"protocols"}
     assert loaded == set(CARTPOLE_ROUTE)
     assert (tmp_path / "cartpole_trials_to_success.png").exists()
+
+
+def _documented_files() -> set[str]:
+    """The files of the package tree in docs/ARCHITECTURE.md (paths under kac_gym/)."""
+    text = (ROOT / "docs" / "ARCHITECTURE.md").read_text(encoding="utf-8")
+    block = text.split("```\nkac_gym/\n", 1)[1].split("```", 1)[0]
+    files, folders = set(), []
+    for line in block.splitlines():
+        indent = (len(line) - len(line.lstrip())) // 2
+        folders = folders[: indent - 1]
+        if line.split()[0].endswith("/"):
+            folders.append(line.split()[0].rstrip("/"))
+            continue
+        names = re.match(r"\s*((?:[\w.]+\.(?:py|toml)(?: / )?)+)", line).group(1)
+        files |= {"/".join([*folders, name]) for name in names.split(" / ")}
+    return files
+
+
+def test_architecture_doc_lists_every_file():
+    """docs/ARCHITECTURE.md's tree matches kac_gym/ (it drifted once: a module that did not exist)."""
+    package = ROOT / "kac_gym"
+    real = {str(p.relative_to(package)) for p in package.rglob("*")
+            if p.suffix in (".py", ".toml") and "__pycache__" not in p.parts}
+    assert _documented_files() == real

@@ -1,0 +1,1 @@
+"""``kac-bench``, by the stages a run passes through: see docs/ARCHITECTURE.md, "Benchmarks"."""
