@@ -220,25 +220,36 @@ def check_table(args, protocol) -> Request:
     """Every check of a table command; ``protocol`` is its module (``kac_gym.benchmarks.protocols``).
 
     Uses the protocol's ``counts(args)`` (options that must be >= 1),
-    ``known_algos()``, ``hyperparams_env(args)`` (the SB3 hyperparameter
-    section, None without SB3 algorithms) and ``env_factory(args, env_args)``
-    (the env the agents are probed on; it may raise ``UsageError`` itself).
+    ``env_factory(args, env_args)`` (the env the agents are probed on; it may
+    raise ``UsageError`` itself) and, if it has them, ``known_algos()``
+    (default: the kac_gym agents and the no-learning controls) and
+    ``hyperparams_env(args)`` (the SB3 hyperparameter section; default:
+    None, no SB3 algorithms).
     """
     require_positive(**protocol.counts(args))
-    algos = parse_algos(args.algos, protocol.known_algos())
+    algos = parse_algos(args.algos, _known_algos(protocol))
     check_seed(args.seed)
     check_backend(args.backend, args.workers, args.address)
     agent_args = parse_key_values(args.agent_arg, "--agent-arg", algos)
     env_args = parse_key_values(args.env_arg, "--env-arg")
     out = prepare_out_dir(args.out, getattr(args, "cleanup", None))
     env_factory = protocol.env_factory(args, env_args)
-    sb3_algos, hyperparams = _sb3_setup(protocol.hyperparams_env(args), args.hyperparams
-                                        if hasattr(args, "hyperparams") else None,
-                                        algos, agent_args)
+    sb3_env = protocol.hyperparams_env(args) if hasattr(protocol, "hyperparams_env") else None
+    sb3_algos, hyperparams = _sb3_setup(sb3_env, getattr(args, "hyperparams", None), algos,
+                                        agent_args)
     request = Request(algos=algos, agent_args=agent_args, env_args=env_args, out=out,
                       sb3_algos=sb3_algos, hyperparams=hyperparams)
     probe_agents(request.our_algos, env_factory, agent_args)
     return request
+
+
+def _known_algos(protocol) -> list[str]:
+    """The algorithm names ``--algos`` may use with ``protocol``."""
+    if hasattr(protocol, "known_algos"):
+        return protocol.known_algos()
+    from kac_gym.agents import ALGOS, CONTROLS
+
+    return [*ALGOS, *CONTROLS]
 
 
 def _sb3_setup(env: str | None, path: str | None, algos: list[str],

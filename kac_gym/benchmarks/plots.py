@@ -50,6 +50,14 @@ def save(fig, out: Path, name: str) -> list[Path]:
     return paths
 
 
+def read_results(path: Path):
+    """The CSV at ``path`` as a DataFrame, or None if it is missing or has no rows."""
+    if not Path(path).exists():
+        return None
+    frame = pd.read_csv(path)
+    return None if frame.empty else frame
+
+
 def _algo_order(runs: pd.DataFrame) -> list[str]:
     """Algorithms in the order of the (sorted) runs file."""
     return list(dict.fromkeys(runs["algo"]))
@@ -59,14 +67,10 @@ def plot_tables(out: Path, prefix: str) -> list[Path]:
     """Every plot of the table ``prefix`` (``cartpole`` or ``acrobot``) that ``out`` allows."""
     plt = pyplot()
     out = Path(out)
-    runs_path = out / f"{prefix}_runs.csv"
-    if not runs_path.exists():
+    runs = read_results(out / f"{prefix}_runs.csv")
+    if runs is None:
         return []
-    runs = pd.read_csv(runs_path)
-    if runs.empty:
-        return []
-    trials_path = out / f"{prefix}_trials.csv"
-    trials = pd.read_csv(trials_path) if trials_path.exists() else None
+    trials = read_results(out / f"{prefix}_trials.csv")
     if prefix == "acrobot":
         files = _acrobot_plots(plt, out, runs, trials)
     else:

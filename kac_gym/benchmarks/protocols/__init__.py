@@ -8,9 +8,10 @@ It defines:
   --seed --workers --backend --address --out --agent-arg --env-arg
   --no-plots --quiet``, are added by :mod:`kac_gym.benchmarks.cli`);
 - for :func:`kac_gym.benchmarks.checks.check_table`: ``counts(args)`` (the
-  options that must be >= 1), ``known_algos()``, ``hyperparams_env(args)``
-  (the SB3 hyperparameter section, or None) and ``env_factory(args,
-  env_args)`` (the env the agents are probed on);
+  options that must be >= 1) and ``env_factory(args, env_args)`` (the env
+  the agents are probed on); optionally ``known_algos()`` (default: the
+  kac_gym agents and the controls) and ``hyperparams_env(args)`` (the SB3
+  hyperparameter section; default: no SB3 algorithms);
 - ``plan(args, request) -> TableRun``: the protocol record (what decides the
   results), the task (a module-level ``run_*(job, params) -> RunResult``,
   run by the workers), the output files, the summary and the printed table;

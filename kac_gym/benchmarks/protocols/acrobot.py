@@ -74,18 +74,6 @@ def counts(args) -> dict:
     return {"trials": args.trials, "max_steps": args.max_steps, "seeds": args.seeds}
 
 
-def known_algos() -> list[str]:
-    """The kac_gym agents and the no-learning controls."""
-    from kac_gym.agents import ALGOS, CONTROLS
-
-    return [*ALGOS, *CONTROLS]
-
-
-def hyperparams_env(args) -> None:
-    """No SB3 algorithms here."""
-    return None
-
-
 def env_factory(args, env_args: dict):
     """The env of every seed."""
     return lambda: make_env("acrobot", args.max_steps, env_args)

@@ -75,18 +75,6 @@ def counts(args) -> dict:
     return {"runs": args.runs, "max_trials": args.max_trials, "success_steps": args.success_steps}
 
 
-def known_algos() -> list[str]:
-    """The kac_gym agents and the no-learning controls."""
-    from kac_gym.agents import ALGOS, CONTROLS
-
-    return [*ALGOS, *CONTROLS]
-
-
-def hyperparams_env(args) -> None:
-    """No SB3 algorithms here."""
-    return None
-
-
 def env_factory(args, env_args: dict):
     """The env of every run."""
     return lambda: make_env("cartpole", args.success_steps, env_args)

@@ -85,14 +85,11 @@ def plot_folder(out) -> list[Path]:
 
 def plot_gym(out: Path, title: str | None = None, target=None) -> list[Path]:
     """Write ``gym_learning_curve.{png,svg}``; return the files ([] without results)."""
-    from kac_gym.benchmarks.plots import pyplot, save
+    from kac_gym.benchmarks.plots import pyplot, read_results, save
 
     out = Path(out)
-    path = out / f"{GYM_PREFIX}_trials.csv"
-    if not path.exists():
-        return []
-    evals = pd.read_csv(path)
-    if evals.empty:
+    evals = read_results(out / f"{GYM_PREFIX}_trials.csv")
+    if evals is None:
         return []
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.2))

@@ -27,21 +27,17 @@ WINDOW = 10      # acrobot: episodes in the running mean
 
 def plot_comparison_folder(out: Path, envs) -> list[Path]:
     """Every plot of the comparisons ``sb3_<env>`` (``envs``) found in ``out``; the files written."""
-    from kac_gym.benchmarks.plots import pyplot
+    from kac_gym.benchmarks.plots import pyplot, read_results
 
     plt = pyplot()
     out = Path(out)
     files = []
     for env in envs:
         prefix = f"sb3_{env}"
-        runs_path = out / f"{prefix}_runs.csv"
-        if not runs_path.exists():
+        runs = read_results(out / f"{prefix}_runs.csv")
+        if runs is None:
             continue
-        runs = pd.read_csv(runs_path)
-        if runs.empty:
-            continue
-        trials_path = out / f"{prefix}_trials.csv"
-        trials = pd.read_csv(trials_path) if trials_path.exists() else None
+        trials = read_results(out / f"{prefix}_trials.csv")
         files += _comparison_plots(plt, out, prefix, runs, trials)
     plt.close("all")
     return files
