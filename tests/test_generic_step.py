@@ -73,7 +73,8 @@ def test_generic_preset_applies_off_the_papers_envs_only():
 
 
 @pytest.mark.parametrize("cls,kw", [(KACAgent, {}), (KACAgent, {"critic_cells": 64}),
-                                    (FastAHCAgent, {"critic_cells": 64}), (ACAgent, {})])
+                                    (FastAHCAgent, {"critic_cells": 64}), (ACAgent, {}),
+                                    (ACAgent, {"objective": "residual"})])
 def test_generic_learn_is_deterministic_and_saves(cls, kw, tmp_path):
     a = cls("Pendulum-v1", seed=3, **kw).learn(300)
     b = cls("Pendulum-v1", seed=3, **kw).learn(300)

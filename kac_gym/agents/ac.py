@@ -7,7 +7,8 @@ import math
 import numpy as np
 
 from kac_gym.agents.agent_step import CRITIC_TD
-from kac_gym.agents.base_agent import BaseAgent, _check_float, register_agent_class
+from kac_gym.agents.base_agent import BaseAgent, _check_choice, _check_float, register_agent_class
+from kac_gym.agents.generic_step import CRITIC_RESIDUAL_TD
 from kac_gym.agents.params_doc import document_common_params
 
 
@@ -21,26 +22,38 @@ class ACAgent(BaseAgent):
         e = gamma lambda e + phi(s)                    (reset each trial)
         v = v + critic_lr * delta * e
 
-    with the same actor and CMACs as KAC.
+    with the same actor and CMACs as KAC. ``objective="residual"`` (beyond
+    the paper, an experiment's critic) takes the gradient of the Bellman
+    residual instead, the objective of KAC's Kalman critic
+    (:mod:`kac_gym.agents.residual_td_critic`: ``e = gamma lambda e + dphi``;
+    ``learn()`` only).
 
     {env_param}
     :param critic_lr: the critic's step size (the paper does not give it; default 0.01)
     :param lam: the trace decay lambda, in [0, 1] (not given either; default 0.6)
+    :param objective: ``"td"`` (TD(lambda), the default) or ``"residual"``
+        (residual-gradient TD(lambda))
     {common_params}
     """
 
-    critic_kind = CRITIC_TD
-    _own_hyperparameters = ("critic_lr", "lam")
+    _own_hyperparameters = ("critic_lr", "lam", "objective")
 
-    def __init__(self, env, *, critic_lr: float | None = None, lam: float | None = None, **kwargs) -> None:
-        super().__init__(env, critic_lr=critic_lr, lam=lam, **kwargs)
+    def __init__(self, env, *, critic_lr: float | None = None, lam: float | None = None,
+                 objective: str | None = None, **kwargs) -> None:
+        super().__init__(env, critic_lr=critic_lr, lam=lam, objective=objective, **kwargs)
 
     def _own_defaults(self, preset: dict) -> dict:
-        return {"critic_lr": preset.get("critic_lr", 0.01), "lam": preset.get("lam", 0.6)}
+        return {"critic_lr": preset.get("critic_lr", 0.01), "lam": preset.get("lam", 0.6),
+                "objective": "td"}
 
     def _validate_own(self, h: dict) -> None:
         h["critic_lr"] = _check_float("critic_lr", h["critic_lr"], 0.0, math.inf, low_open=True)
         h["lam"] = _check_float("lam", h["lam"], 0.0, 1.0, low_open=False)
+        h["objective"] = _check_choice("objective", h.get("objective") or "td", ("td", "residual"))
+
+    @property
+    def critic_kind(self) -> int:
+        return CRITIC_RESIDUAL_TD if self.hyperparameters["objective"] == "residual" else CRITIC_TD
 
     def _init_parameters(self) -> None:
         super()._init_parameters()

@@ -410,7 +410,7 @@ class BaseAgent:
         return obs
 
     def _start_trial(self) -> None:
-        if self.critic_kind in (2, 3):  # RLS-TD and TD reset their eligibility trace per trial
+        if self.critic_kind in (2, 3, 6):  # RLS-TD, TD and residual TD reset their trace per trial
             self.z[:] = 0.0
         self.trace[:] = 0.0  # KAC(lambda)'s trace likewise
 
@@ -663,7 +663,8 @@ class BaseAgent:
                 f"not {base!r}; use learn(total_timesteps) for other envs")
         if self._generic_args() is not None:
             raise ValueError("learn_trials runs the paper's algorithm; the generic-preset options "
-                             "(step_size_per_tiling, td_scale_rate, clip_aware, KAC lam > 0) need learn()")
+                             "(step_size_per_tiling, td_scale_rate, clip_aware, KAC lam > 0, "
+                             "AC objective='residual') need learn()")
         max_trials = _check_int("max_trials", max_trials, maximum=MAX_TRIALS)
         if max_steps is None:
             spec = getattr(env, "spec", None)

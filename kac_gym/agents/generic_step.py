@@ -17,7 +17,9 @@ reward scale and action range (see :mod:`kac_gym.agents.generic_preset`):
   a mean already outside the range further out is skipped (the env sees only
   ``clip(a')``: past the bound the printed gradient is noise and the mean
   drifts without limit);
-- the KAC(lambda) critics of :mod:`kac_gym.agents.kalman_lambda_critic`.
+- the KAC(lambda) critics of :mod:`kac_gym.agents.kalman_lambda_critic`;
+- the residual-gradient TD(lambda) critic of :mod:`kac_gym.agents.residual_td_critic`
+  (``ACAgent(objective="residual")``, an experiment's critic).
 
 With every option off and a paper critic kind, the arithmetic is that of
 ``learn_step_packed``.
@@ -37,9 +39,11 @@ from kac_gym.agents.agent_step import end_learn_step
 from kac_gym.agents.cmac import cmac_active_cells_pair
 from kac_gym.agents.kalman_lambda_critic import (diagonal_kalman_lambda_td_update,
                                                  kalman_lambda_td_update)
+from kac_gym.agents.residual_td_critic import residual_td_lambda_update
 
 CRITIC_KALMAN_LAMBDA = 4
 CRITIC_DIAGONAL_KALMAN_LAMBDA = 5
+CRITIC_RESIDUAL_TD = 6
 
 #: gparams layout (float64): action bounds in actor units, TD-scale rate (0: off),
 #: clipping-aware (0 / 1), KAC(lambda) process noise q
@@ -115,7 +119,7 @@ def learn_step_generic(next_obs, reward, terminal, v, P, z, trace, work, w, cell
 
     Critic kinds 0-3 as in ``agent_step.critic_update``; 4 / 5 KAC(lambda)
     with a full / diagonal covariance (``z`` holds diag(P) for 5, ``trace``
-    the trace). Adds delta, sigma, V(s) and 1 to the ``FP_SUM_*`` slots of
+    the trace); 6 residual-gradient TD(lambda) (``z`` the trace of dphi). Adds delta, sigma, V(s) and 1 to the ``FP_SUM_*`` slots of
     ``fparams`` (``learn()``'s ``train/*`` log), as the paper's step does.
     Returns delta (unscaled).
     """
@@ -134,6 +138,9 @@ def learn_step_generic(next_obs, reward, terminal, v, P, z, trace, work, w, cell
     elif kind == CRITIC_DIAGONAL_KALMAN_LAMBDA:
         delta = diagonal_kalman_lambda_td_update(v, z, trace, idx_c, idx_next, reward, gamma, lam,
                                                  gparams[GP_Q], terminal)
+    elif kind == CRITIC_RESIDUAL_TD:
+        delta = residual_td_lambda_update(v, z, idx_c, idx_next, reward, gamma, lam,
+                                          fparams[FP_CRITIC_LR], terminal)
     else:
         delta = critic_update(kind, v, P, z, idx_c, idx_next, reward, gamma, lam,
                               fparams[FP_CRITIC_LR], terminal, work)

@@ -45,7 +45,7 @@ __all__ = [
 
 
 @numba.njit(cache=True, inline="always")
-def _trace_step(e, idx, idx_next, gamma, lam, terminal):
+def dphi_trace_step(e, idx, idx_next, gamma, lam, terminal):
     """e = gamma lambda e + dphi, dphi = phi(s) - gamma phi(s') (phi(s') = 0 at a terminal)."""
     decay = gamma * lam
     for i in range(e.shape[0]):
@@ -67,7 +67,7 @@ def kalman_lambda_td_update(v, P, e, idx, idx_next, reward, gamma, lam, q, termi
     """
     N = v.shape[0]
     delta = td_error(v, idx, idx_next, reward, gamma, terminal)
-    _trace_step(e, idx, idx_next, gamma, lam, terminal)
+    dphi_trace_step(e, idx, idx_next, gamma, lam, terminal)
     Pe = work[:N]
     # Pe = P e over the nonzero entries of e (P symmetric: rows of P)
     for i in range(N):
@@ -105,7 +105,7 @@ def diagonal_kalman_lambda_td_update(v, p, e, idx, idx_next, reward, gamma, lam,
     """
     N = v.shape[0]
     delta = td_error(v, idx, idx_next, reward, gamma, terminal)
-    _trace_step(e, idx, idx_next, gamma, lam, terminal)
+    dphi_trace_step(e, idx, idx_next, gamma, lam, terminal)
     denom = 1.0
     for i in range(N):
         ei = e[i]
@@ -127,7 +127,7 @@ def diagonal_kalman_lambda_td_update(v, p, e, idx, idx_next, reward, gamma, lam,
 # readable references (dense NumPy)
 
 
-def _trace_step_reference(e, idx, idx_next, gamma, lam, terminal) -> None:
+def dphi_trace_step_reference(e, idx, idx_next, gamma, lam, terminal) -> None:
     e *= gamma * lam
     e[np.abs(e) < TRACE_FLOOR] = 0.0
     e += _dense_dphi(e.shape[0], idx, idx_next, gamma, terminal)
@@ -137,7 +137,7 @@ def kalman_lambda_td_update_reference(v, P, e, idx, idx_next, reward, gamma, lam
                                       work=None) -> float:
     """Dense twin of ``kalman_lambda_td_update``."""
     delta = td_error_reference(v, idx, idx_next, reward, gamma, terminal)
-    _trace_step_reference(e, idx, idx_next, gamma, lam, terminal)
+    dphi_trace_step_reference(e, idx, idx_next, gamma, lam, terminal)
     Pe = P @ e
     S = 1.0 + e @ Pe
     v += Pe * delta / S
@@ -150,7 +150,7 @@ def diagonal_kalman_lambda_td_update_reference(v, p, e, idx, idx_next, reward, g
                                                terminal) -> float:
     """Dense twin of ``diagonal_kalman_lambda_td_update``."""
     delta = td_error_reference(v, idx, idx_next, reward, gamma, terminal)
-    _trace_step_reference(e, idx, idx_next, gamma, lam, terminal)
+    dphi_trace_step_reference(e, idx, idx_next, gamma, lam, terminal)
     S = 1.0 + np.sum(p * e**2)
     v += p * e * delta / S
     p -= (p * e) ** 2 / S

@@ -1,0 +1,73 @@
+"""Residual-gradient TD(lambda) (``ACAgent(objective="residual")``): hand step, twin, KAC(lambda) link, agent option."""
+
+import numpy as np
+import pytest
+
+from kac_gym import ACAgent
+from kac_gym.agents.generic_step import CRITIC_RESIDUAL_TD
+from kac_gym.agents.kalman_lambda_critic import kalman_lambda_td_update_reference
+from kac_gym.agents.residual_td_critic import (residual_td_lambda_update,
+                                              residual_td_lambda_update_reference)
+
+
+def test_one_step_by_hand():
+    v = np.array([0.5, 0.0, 1.0])
+    e = np.array([1.0, 0.0, 0.0])
+    delta = residual_td_lambda_update(v, e, np.array([1, 1]), np.array([2, 0]), -1.0, 0.9, 0.5,
+                                      0.1, False)
+    # delta = -1 + 0.9 (1 + 0.5) - 0 = 0.35 (before the update)
+    # e = 0.45 [1, 0, 0] + dphi, dphi = [0, 2, 0] - 0.9 [1, 0, 1] = [-0.9, 2, -0.9]
+    assert delta == pytest.approx(0.35, abs=1e-15)
+    np.testing.assert_allclose(e, [0.45 - 0.9, 2.0, -0.9], rtol=1e-15)
+    np.testing.assert_allclose(v, [0.5 + 0.035 * -0.45, 0.035 * 2.0, 1.0 + 0.035 * -0.9], rtol=1e-14)
+
+
+def test_terminal_step_has_no_next_state_term():
+    v, e = np.array([1.0, 2.0]), np.zeros(2)
+    delta = residual_td_lambda_update(v, e, np.array([0]), np.array([1]), 3.0, 0.9, 0.5, 0.5, True)
+    assert delta == 2.0  # 3 - V(s) = 3 - 1, V(s') = 0
+    np.testing.assert_array_equal(e, [1.0, 0.0])
+    np.testing.assert_array_equal(v, [2.0, 2.0])
+
+
+@pytest.mark.parametrize("terminal", [False, True])
+def test_kernel_equals_reference(terminal):
+    rng = np.random.default_rng(1)
+    N, C = 12, 4
+    for _ in range(50):
+        v, e = rng.standard_normal(N), rng.standard_normal(N)
+        idx, idx_next = rng.integers(0, N, C), rng.integers(0, N, C)
+        idx[1] = idx[0]
+        r, gamma, lam, beta = rng.standard_normal(), rng.uniform(0.5, 1), rng.uniform(0, 1), rng.uniform(0, 0.5)
+        v2, e2 = v.copy(), e.copy()
+        d1 = residual_td_lambda_update(v, e, idx, idx_next, r, gamma, lam, beta, terminal)
+        d2 = residual_td_lambda_update_reference(v2, e2, idx, idx_next, r, gamma, lam, beta, terminal)
+        assert d1 == pytest.approx(d2, rel=1e-13, abs=1e-14)
+        np.testing.assert_allclose(e, e2, rtol=1e-15, atol=1e-15)
+        np.testing.assert_allclose(v, v2, rtol=1e-13, atol=1e-14)
+
+
+def test_same_trace_and_direction_as_kac_lambda():
+    """KAC(lambda) with P = c I moves v along the same trace e, by delta c / (1 + c e'e)."""
+    rng = np.random.default_rng(2)
+    N, c = 10, 0.3
+    v, e = rng.standard_normal(N), rng.standard_normal(N)
+    idx, idx_next = np.array([1, 4, 7]), np.array([2, 4, 9])
+    v_r, e_r = v.copy(), e.copy()
+    v_k, e_k, P = v.copy(), e.copy(), c * np.eye(N)
+    d_r = residual_td_lambda_update_reference(v_r, e_r, idx, idx_next, 0.7, 0.95, 0.6, 1.0, False)
+    d_k = kalman_lambda_td_update_reference(v_k, P, e_k, idx, idx_next, 0.7, 0.95, 0.6, 0.0, False)
+    assert d_r == d_k
+    np.testing.assert_array_equal(e_r, e_k)
+    gain = c / (1.0 + c * e_k @ e_k)
+    np.testing.assert_allclose(v_k - v, gain * (v_r - v), rtol=1e-12)
+
+
+def test_agent_option():
+    agent = ACAgent("Pendulum-v1", seed=0, objective="residual")
+    assert agent.critic_kind == CRITIC_RESIDUAL_TD
+    assert ACAgent("Pendulum-v1", seed=0).critic_kind != CRITIC_RESIDUAL_TD
+    with pytest.raises(ValueError, match="objective"):
+        ACAgent("Pendulum-v1", objective="bellman")
+    with pytest.raises(ValueError, match="learn_trials"):
+        ACAgent("KACCartPole-v0", objective="residual").learn_trials(max_trials=1, max_steps=5)
