@@ -33,6 +33,18 @@ def test_a_locked_out_folder_is_refused(tmp_path, capsys):
     assert run_cli(*KAC_ONLY, "--out", tmp_path) == 0  # released: fine
 
 
+def test_plot_refuses_a_folder_being_written(tmp_path, capsys):
+    """kac-bench plot sorts the CSVs and rewrites summaries: not while a run holds the lock."""
+    run_cli(*KAC_ONLY, "--out", tmp_path)
+    before = (tmp_path / "cartpole_runs.csv").read_bytes()
+    with open(tmp_path / ".kac-bench.lock", "w") as held:
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        err = usage_error(capsys, "plot", tmp_path)
+    assert "another kac-bench" in err
+    assert (tmp_path / "cartpole_runs.csv").read_bytes() == before
+    assert run_cli("plot", tmp_path, "--quiet") == 0  # released: fine
+
+
 def test_results_without_config_json_are_refused(tmp_path, capsys):
     run_cli(*KAC_ONLY, "--out", tmp_path)
     (tmp_path / "config.json").unlink()

@@ -210,13 +210,22 @@ def _plot_quietly(plot, out: Path) -> list[Path]:
 
 
 def plot_command(args) -> None:
-    """``kac-bench plot DIR``: every protocol's plots (and SB3 summaries), then a sweep's."""
+    """``kac-bench plot DIR``: every protocol's plots (and SB3 summaries), then a sweep's.
+
+    Holds the folder's lock, as the commands that write it do.
+    """
     from kac_gym.benchmarks import protocols
     from kac_gym.benchmarks.plots import MatplotlibMissing
+
+    from kac_gym.benchmarks.store import FolderLocked, locked_out_dir
 
     out = Path(args.dir)
     if not out.is_dir():
         raise UsageError(f"{args.dir} is not a folder")
+    try:  # it sorts the CSVs and rewrites summaries: not while a run appends to them
+        args.cleanup.enter_context(locked_out_dir(out))
+    except FolderLocked as exc:
+        raise UsageError(str(exc)) from None
     files = []
     try:
         for name in protocols.TABLES:
