@@ -11,7 +11,7 @@ TINY = ["gym", "--env", "Pendulum-v1", "--runs", 2, "--budget", 400, "--eval-eve
         "--eval-episodes", 2, "--workers", 1, "--quiet", "--no-plots"]
 
 
-def test_gym_files_resume_and_determinism(tmp_path):
+def test_gym_files_resume_and_determinism(tmp_path, capsys):
     out1, out2 = tmp_path / "a", tmp_path / "b"
     run_cli(*TINY, "--algos", "kac,ac", "--out", out1)
     runs = read(out1, "gym_runs.csv")
@@ -28,11 +28,16 @@ def test_gym_files_resume_and_determinism(tmp_path):
     assert (out1 / "gym_runs.csv").read_text() == before
     # fresh folder, algorithms added one at a time: same numbers, same row order
     run_cli(*TINY, "--algos", "ac", "--out", out2)
+    capsys.readouterr()
     run_cli(*TINY, "--algos", "kac", "--out", out2)
+    log = capsys.readouterr().err
+    assert "running 2 runs" in log and "resuming" not in log  # ac's runs are not kac's
     a, b = read(out1, "gym_runs.csv"), read(out2, "gym_runs.csv")
     assert a.drop(columns=WALL).equals(b.drop(columns=WALL))
     assert read(out1, "gym_trials.csv").drop(columns="train_wall_s").equals(
         read(out2, "gym_trials.csv").drop(columns="train_wall_s"))
+    run_cli(*TINY, "--algos", "kac", "--runs", 3, "--out", out2)
+    assert "resuming, 2 of 3 runs already done" in capsys.readouterr().err
 
 
 def test_gym_refuses_another_protocol_and_bad_envs(tmp_path, capsys):
