@@ -123,7 +123,6 @@ def protocol_run(algos: list[str], runs: int, base_seed: int) -> Callable[[str, 
                                     and seed == str(run_seed(base_seed, run)))
 
 
-
 # ----------------------------------------------------------------------------- the benchmark envs
 
 ENV_IDS = {"cartpole": "KACCartPole-v0", "acrobot": "KACAcrobot-v0"}
@@ -192,11 +191,7 @@ class TableRun:
     with_sb3: bool = False
 
 
-
 # ----------------------------------------------------------------------------- run the jobs
-
-log = logging.getLogger("kac_bench")
-
 
 @dataclass
 class JobsRun:

@@ -237,7 +237,6 @@ def sweep_command(args) -> None:
     execute_sweep(config, args, out)
 
 
-
 def _point_label(point, swept: list[str], points=()) -> str:
     """A short label of a point: its name and the swept settings that tell apart
     the points of that name (all swept settings if it has none)."""
