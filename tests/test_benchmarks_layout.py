@@ -134,3 +134,24 @@ def test_architecture_doc_lists_every_file():
     real = {str(p.relative_to(package)) for p in package.rglob("*")
             if p.suffix in (".py", ".toml") and "__pycache__" not in p.parts}
     assert _documented_files() == real
+
+
+def test_a_new_protocol_is_one_module_plus_its_registration(tmp_path, monkeypatch, capsys):
+    """tests/toy_protocol.py, registered as ``toy``, runs end to end, resumes and plots (nothing)."""
+    import toy_protocol
+    from bench_helpers import read, run_cli, usage_error
+
+    from kac_gym.benchmarks import protocols
+
+    monkeypatch.setitem(sys.modules, "kac_gym.benchmarks.protocols.toy", toy_protocol)
+    monkeypatch.setitem(protocols.TABLES, "toy", "a toy protocol")
+    args = ["toy", "--runs", 2, "--steps", 300, "--workers", 1, "--quiet", "--out", tmp_path]
+    assert run_cli(*args) == 0
+    runs = read(tmp_path, "toy_runs.csv")
+    assert list(runs["algo"]) == ["ac", "ac"] and (runs["env_steps"] == 300).all()
+    assert list(read(tmp_path, "toy_summary.csv").columns) == ["algo", "episodes"]
+    before = (tmp_path / "toy_runs.csv").read_text()
+    assert run_cli(*args) == 0                       # resume: nothing to run
+    assert (tmp_path / "toy_runs.csv").read_text() == before
+    assert "no kac-bench CSVs to plot" in usage_error(capsys, "plot", tmp_path, "--quiet")
+    assert toy_protocol.PLOT_CALLS == [tmp_path]    # kac-bench plot asked the new protocol too
