@@ -139,7 +139,8 @@ def test_explicit_euler_pumps_energy_semi_implicit_keeps_it():
 
 @pytest.mark.parametrize("cls", [KACAgent, FastAHCAgent, ACAgent])
 def test_presets_keep_the_actor_in_physical_units(cls):
-    assert cls("KACAcrobot-v0").hyperparameters["action_scale"] == 0.4  # 1 / 2.5 N m
+    assert cls("KACAcrobot-v0").hyperparameters["action_scale"] == 1.0  # 1 / 1 N m
+    assert cls(gym.make("KACAcrobot-v0", max_torque=2.5)).hyperparameters["action_scale"] == 0.4
     assert cls(gym.make("KACAcrobot-v0", max_torque=4.0)).hyperparameters["action_scale"] == 0.25
     assert cls("KACCartPole-v0").hyperparameters["action_scale"] == 0.1  # 1 / 10 N, exactly
     assert cls(gym.make("KACCartPole-v0", force_mag=20.0)).hyperparameters["action_scale"] == 0.05
@@ -148,14 +149,17 @@ def test_presets_keep_the_actor_in_physical_units(cls):
 
 
 def test_the_default_acrobot_is_the_documented_reading():
-    """REPLICATION.md's chosen Table III reading: semi-implicit Euler, 2.5 N m, |theta1| >= pi, sigma as std."""
+    """The book's acrobot: semi-implicit Euler, 1 N m, with the paper's goal |theta1| >= pi."""
     env = gym.make("KACAcrobot-v0")
     base = env.unwrapped
-    assert (base.integrator, base.max_torque, base.goal) == ("semi_euler4", 2.5, "theta1")
+    assert (base.integrator, base.max_torque, base.goal) == ("semi_euler4", 1.0, "theta1")
     assert env.spec.max_episode_steps == 300
     h = KACAgent(env).hyperparameters
-    assert h["sigma_reading"] == "std" and h["action_scale"] == 0.4
-    assert "semi_euler4" in KACAcrobotEnv.__doc__ and "2.5" in KACAcrobotEnv.__doc__
+    assert h["action_scale"] == 1.0
+    assert "semi_euler4" in KACAcrobotEnv.__doc__ and "``max_torque=1.0``" in KACAcrobotEnv.__doc__
+    # the earlier readings stay reachable by arguments
+    old = gym.make("KACAcrobot-v0", integrator="euler4", max_torque=2.5).unwrapped
+    assert (old.integrator, old.max_torque) == ("euler4", 2.5)
     # the cart-pole's defaults are unchanged: 10 N, sigma as a variance
     cart = KACAgent("KACCartPole-v0").hyperparameters
     assert gym.make("KACCartPole-v0").unwrapped.force_mag == 10.0 and cart["sigma_reading"] == "variance"

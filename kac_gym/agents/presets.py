@@ -17,8 +17,7 @@ reading). That gives:
   acrobot (a torque in N m), read from the env it is given;
 - ``sigma_reading="variance"`` on the cart-pole: eq. (12)'s sigma is the
   noise's variance, as the paper's text calls it; ``"std"`` on the acrobot,
-  part of the Table III reading the acrobot study chose (with the env's
-  defaults ``integrator="semi_euler4"``, ``max_torque=2.5``);
+  as the acrobot study chose it;
 - the cart-pole CMAC velocity ranges +-2 m/s and +-1 rad/s (the paper gives
   none; with the printed address mode they decide whether anything learns,
   see REPLICATION.md), the acrobot's from eq. (22);
@@ -58,10 +57,9 @@ ACROBOT_PRESET: dict = {
     "alpha": 0.2,
     "gamma": 0.9,
     "beta": 0.01,
-    # Table III's reading chosen by REPLICATION.md's pre-registered rule (integrator x torque
-    # study): sigma as a standard deviation here (on the cart-pole the variance reading won)
+    # sigma as a standard deviation here (on the cart-pole the variance reading won)
     "sigma_reading": "std",
-    "action_scale": 0.4,  # the actor outputs N m: env action = a' / max_torque (2.5 N m)
+    "action_scale": 1.0,  # the actor outputs N m: env action = a' / max_torque (1 N m)
     # eq. (22)
     "obs_low": (-math.pi, -math.pi, -4.0 * math.pi, -9.0 * math.pi),
     "obs_high": (math.pi, math.pi, 4.0 * math.pi, 9.0 * math.pi),

@@ -55,7 +55,7 @@ class KACAcrobotEnv(KernelEnv):
     ## Action Space
 
     ``Box(-1, 1, (1,), float32)``: the torque on joint 2 is
-    ``tau = max_torque * clip(a, -1, 1)``, ``max_torque = 2.5 N m`` by default
+    ``tau = max_torque * clip(a, -1, 1)``, ``max_torque = 1.0 N m`` by default (the book's)
     (an argument; see "Differences from the paper"). A float64
     action is accepted and cast; a NaN or infinite action, or one of the wrong
     shape, raises ``ValueError``.
@@ -104,7 +104,7 @@ class KACAcrobotEnv(KernelEnv):
     |---------------|---------------|------------|-------------------------------------------------------|
     | `goal`        | **str**       | `"theta1"` | `"theta1"` (paper) or `"tip"` (book / Gymnasium)       |
     | `integrator`  | **str**       | `"semi_euler4"` | `"semi_euler4"` (semi-implicit Euler, 4 x 0.05 s, RL-Glue's), `"rk4"` (Gymnasium) or `"euler4"` (explicit Euler, 4 x 0.05 s) |
-    | `max_torque`  | **float**     | `2.5`      | torque bound, N m: ``tau = max_torque * clip(a, -1, 1)`` (finite, > 0) |
+    | `max_torque`  | **float**     | `1.0`      | torque bound, N m: ``tau = max_torque * clip(a, -1, 1)`` (finite, > 0) |
     | `render_mode` | **str, None** | `None`     | `"human"` or `"rgb_array"` (needs `kac-gym[render]`)  |
 
     ```python
@@ -126,16 +126,14 @@ class KACAcrobotEnv(KernelEnv):
       position would be unstable) and writes ``(m1 lc1 + m1 l1)`` for
       ``(m1 lc1 + m2 l1)`` in ``phi1``; the book's equations are used.
     - The integration scheme and the torque bound are not given in the paper.
-      The defaults, ``integrator="semi_euler4"`` and ``max_torque=2.5`` N m
-      (with the goal ``theta1`` and, in the agents' preset, sigma read as a
-      standard deviation), are the reading that ``benchmarks/REPLICATION.md``
-      chose by its pre-registered rule: among the readings in which no
-      non-learning control (frozen initial policy, uniform random torques)
-      reaches the goal in >= 10% of trials, the one where the three agents
-      succeed most often, ties to the book's 4 x 0.05 s time step. Explicit
-      Euler (``"euler4"``) pumps energy into the unforced acrobot, so that
-      even the frozen policy reaches the goal in 99.7% of trials; torque
-      bounds >= 3 N m let uniform random torques reach it in >= 21%.
+      The defaults are the book's acrobot: semi-implicit Euler over 4 x 0.05 s
+      (``integrator="semi_euler4"``, the scheme of Sutton's own simulator)
+      and ``max_torque=1.0`` N m, with the paper's goal ``|theta1| >= pi``.
+      There neither the frozen initial policy nor uniform random torques
+      reach the goal. Explicit Euler (``"euler4"``) pumps energy into the
+      unforced acrobot, so that even the frozen policy reaches the goal in
+      99.7% of trials; torque bounds >= 3 N m let uniform random torques
+      reach it in >= 21% (``benchmarks/REPLICATION.md``).
       ``goal="tip", integrator="rk4", max_torque=1.0`` is Gymnasium's
       ``Acrobot-v1`` with a continuous torque.
     - The goal ``|theta1| >= pi`` can never hold for a wrapped angle, so it is
@@ -146,7 +144,8 @@ class KACAcrobotEnv(KernelEnv):
     ## Version History
 
     * v0: Initial version (before the first release the defaults were
-      ``integrator="rk4"``, ``max_torque=1.0``).
+      ``integrator="rk4"``, ``max_torque=1.0``, then ``"semi_euler4"``,
+      ``max_torque=2.5``).
 
     ## References
 
@@ -162,7 +161,7 @@ class KACAcrobotEnv(KernelEnv):
     _step_kernel = staticmethod(acrobot_step)
     _window = (500, 500, "KACAcrobot-v0")
 
-    def __init__(self, goal: str = "theta1", integrator: str = "semi_euler4", max_torque: float = 2.5,
+    def __init__(self, goal: str = "theta1", integrator: str = "semi_euler4", max_torque: float = 1.0,
                  render_mode: str | None = None):
         if goal not in GOAL_MODES:
             raise ValueError(f"goal must be one of {sorted(GOAL_MODES)}, got {goal!r}")
