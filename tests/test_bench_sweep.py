@@ -210,9 +210,17 @@ def test_controls_in_a_sweep_and_the_panel_plots(tmp_path):
         assert (out / f"{name}.png").stat().st_size > 0
 
 
-def test_agent_settings_are_refused_for_the_random_control(tmp_path, capsys):
-    config = _file(tmp_path, CONTROLS_ACROBOT + 'agent.sigma_reading = ["std"]\n')
-    err = usage_error(capsys, "sweep", config, "--out", tmp_path / "out")
+def test_the_random_control_ignores_agent_settings_but_not_an_unknown_one(tmp_path, capsys):
+    from kac_gym.benchmarks.sweep.config import load_sweep
+
+    config = _file(tmp_path, CONTROLS_ACROBOT + 'agent.sigma_reading = ["std", "variance"]\n')
+    sweep = load_sweep(str(config))
+    random_cells = {sweep.cell(p, "random").key for p in sweep.points}
+    assert len(random_cells) == 1 and sweep.cell(sweep.points[0], "random").agent_kwargs == {}
+    only_random = _file(tmp_path, CONTROLS_ACROBOT.replace('algos = ["kac", "frozen", "random"]',
+                                                           'algos = ["random"]')
+                        + 'agent.sigma_reading = ["std"]\n', "r.toml")
+    err = usage_error(capsys, "sweep", only_random, "--out", tmp_path / "out")
     assert "random" in err and "sigma_reading" in err
 
 

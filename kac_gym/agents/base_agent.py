@@ -169,7 +169,7 @@ class BaseAgent:
                  k1: float | None = None, k2: float | None = None, gamma: float | None = None,
                  sigma_reading: str | None = None, action_scale: float | None = None,
                  seed: int | None = None, verbose: int = 0, tensorboard_log: str | None = None,
-                 **own) -> None:
+                 preset: str = "default", **own) -> None:
         unknown = sorted(set(own) - set(self._own_hyperparameters) - set(ADAPTATION_DEFAULTS))
         if unknown:
             raise TypeError(f"{type(self).__name__}() got unexpected keyword argument(s) {unknown}")
@@ -179,7 +179,7 @@ class BaseAgent:
                       critic_cells=critic_cells, hashing=hashing, tilings=tilings,
                       obs_low=obs_low, obs_high=obs_high, alpha=alpha, k1=k1, k2=k2, gamma=gamma,
                       sigma_reading=sigma_reading, action_scale=action_scale)
-        preset = preset_for(env)
+        preset = preset_for(env, preset)
         per_agent = preset.pop("per_agent", {}).get(type(self).__name__, {})  # generic preset only
         preset = {"hashing": "paper", "tilings": "uniform", **ADAPTATION_DEFAULTS, **preset, **per_agent}
         given = {k: v for k, v in {**common, **own}.items() if v is not None}

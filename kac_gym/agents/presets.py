@@ -49,8 +49,8 @@ CARTPOLE_PRESET: dict = {
     "obs_high": (2.4, 2.0, math.radians(5.0), 1.0),
 }
 
-#: Acrobot, section IV.B: "the same configuration ... except" these.
-ACROBOT_PRESET: dict = {
+#: Acrobot, section IV.B: "the same configuration ... except" these (``preset="paper"``).
+ACROBOT_PAPER_PRESET: dict = {
     **CARTPOLE_PRESET,
     "actor_cells": 100,
     "critic_cells": 80,
@@ -65,13 +65,25 @@ ACROBOT_PRESET: dict = {
     "obs_high": (math.pi, math.pi, 4.0 * math.pi, 9.0 * math.pi),
 }
 
+#: Acrobot, the default: the paper's until the acrobot study chooses a reading
+ACROBOT_PRESET: dict = dict(ACROBOT_PAPER_PRESET)
+
 #: Any other env: the generic preset, chosen by measurement off the paper's tasks
 #: (:mod:`kac_gym.agents.generic_preset`).
 from kac_gym.agents.generic_preset import GENERIC_PRESET, generic_preset  # noqa: E402
 
 
-def preset_for(env) -> dict:
-    """Return a copy of the preset that fits ``env`` (by its unwrapped class).
+#: the names ``preset=`` takes: the documented best reading of the env, or the paper's values
+PRESET_NAMES = ("default", "paper")
+
+
+def preset_for(env, name: str = "default") -> dict:
+    """Return a copy of the preset ``name`` that fits ``env`` (by its unwrapped class).
+
+    ``"default"``: the documented best reading of the env (on the acrobot the
+    tile-coded reading, on the cart-pole the paper's values, elsewhere the
+    generic preset); ``"paper"``: Table I and section IV as printed, with our
+    readings of what the paper leaves open (the paper's two envs only).
 
     On the paper's two envs ``action_scale`` is ``1 / force_mag`` or
     ``1 / max_torque`` of that env, so that the actor's output a' stays a
@@ -80,9 +92,15 @@ def preset_for(env) -> dict:
     """
     from kac_gym.envs import KACAcrobotEnv, KACCartPoleEnv
 
+    if name not in PRESET_NAMES:
+        raise ValueError(f"preset must be one of {', '.join(map(repr, PRESET_NAMES))}, got {name!r}")
     base = env.unwrapped if env is not None else None
     if isinstance(base, KACCartPoleEnv):
         return {**CARTPOLE_PRESET, "action_scale": 1.0 / float(base.force_mag)}
     if isinstance(base, KACAcrobotEnv):
-        return {**ACROBOT_PRESET, "action_scale": 1.0 / float(base.max_torque)}
+        chosen = ACROBOT_PAPER_PRESET if name == "paper" else ACROBOT_PRESET
+        per_agent = {k: dict(v) for k, v in chosen.get("per_agent", {}).items()}
+        return {**chosen, "per_agent": per_agent, "action_scale": 1.0 / float(base.max_torque)}
+    if name == "paper":
+        raise ValueError(f"preset='paper' exists for KACCartPole-v0 and KACAcrobot-v0 only, not {base!r}")
     return generic_preset()

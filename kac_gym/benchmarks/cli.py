@@ -106,6 +106,9 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
                                      "from a TOML file")
     p.add_argument("config", help="sweep file (TOML), e.g. benchmarks/sweeps/cartpole_hashing.toml")
     _add_execution_options(p)
+    p.add_argument("--allow-commit-change", action="store_true",
+                   help="resume a folder recorded at another git commit even when runs are "
+                        "missing (they would run with this commit's code)")
     p.add_argument("--no-plots", action="store_true", help="do not write plots")
     p.add_argument("--quiet", action="store_true", help="no progress bar, log lines only")
     p.set_defaults(handler=_lazy("kac_gym.benchmarks.sweep.run", "sweep_command"), parser=p)

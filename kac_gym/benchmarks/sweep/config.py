@@ -14,6 +14,9 @@ Schema (every key is checked; an unknown one is an error that names it)::
     [fixed]                      # settings of every point
     agent.hashing = "hash"
 
+    [pinned]                     # defaults the sweep depends on, stated (see below)
+    env.max_torque = 2.5
+
     [grid]                       # the cartesian product of these lists
     agent.actor_cells = [80, 1024]
     kac.beta = [0.04, 25.0]
@@ -26,7 +29,9 @@ Schema (every key is checked; an unknown one is an error that names it)::
 A *setting* is ``NAMESPACE.KEY``:
 
 - ``agent.KEY``: an agent keyword argument of every algorithm in ``algos``
-  (it must be accepted by all of them);
+  (it must be accepted by all of them; the no-learning controls take the ones
+  they accept and ignore the rest: ``random`` takes none, ``frozen`` all of
+  KAC's but its step sizes, ``lam``, ``covariance`` and ``process_noise``);
 - ``kac.KEY`` / ``fast-ahc.KEY`` / ``ac.KEY``: of that algorithm only;
 - ``env.KEY``: an env constructor argument (``friction``, ``goal``, ...);
 - ``reset.low`` / ``reset.high``: the bounds of the uniform start state
@@ -34,7 +39,16 @@ A *setting* is ``NAMESPACE.KEY``:
   (:func:`check_bounds`).
 
 Points = grid product x explicit points (either may be absent, not both);
-later values override earlier ones (fixed < grid < point).
+later values override earlier ones (pinned < fixed < grid < point).
+
+``[pinned]`` holds the settings a sweep depends on without varying them, at
+the values it ran with: the env's physics and the agents' preset. They apply
+to every cell as ``[fixed]`` does, so a later change of a default can not
+change what the file's command regenerates, but they are not part of a
+cell's id (its hash), so a folder recorded before its file stated them still
+resumes; ``cell.json`` lists them. ``tests/test_sweep_pins.py`` checks that
+every committed sweep file pins what its protocol needs
+(:data:`REQUIRED_PINS`).
 """
 
 from __future__ import annotations
@@ -54,7 +68,14 @@ PROTOCOLS = {
     "cartpole": {"runs": 100, "max_trials": 2000, "success_steps": 12000},
     "acrobot": {"runs": 10, "trials": 1000, "max_steps": 300},
 }
-TOP_KEYS = {"protocol", "description", "algos", "fixed", "grid", "point"}
+TOP_KEYS = {"protocol", "description", "algos", "pinned", "fixed", "grid", "point"}
+#: the settings every committed sweep file of a protocol states (in [pinned], [fixed], [grid]
+#: or its points): the env's physical choices and the agents' preset
+REQUIRED_PINS = {
+    "cartpole": ("env.force_mag", "agent.preset", "agent.action_scale", "agent.sigma_reading"),
+    "acrobot": ("env.integrator", "env.max_torque", "env.goal", "agent.preset",
+                "agent.sigma_reading"),
+}
 RESET_KEYS = ("low", "high")
 
 
@@ -79,12 +100,14 @@ class Cell:
     agent_kwargs: dict
     env_kwargs: dict
     reset: dict
+    pinned: frozenset = frozenset()   # "agent.NAME" / "env.NAME" of the settings from [pinned]
 
     @property
     def key(self) -> str:
-        """Stable id of the cell: algorithm plus a hash of its settings."""
-        text = json.dumps({"agent": self.agent_kwargs, "env": self.env_kwargs,
-                           "reset": self.reset}, sort_keys=True)
+        """Stable id of the cell: algorithm plus a hash of its settings ([pinned] ones excluded)."""
+        agent = {k: v for k, v in self.agent_kwargs.items() if f"agent.{k}" not in self.pinned}
+        env = {k: v for k, v in self.env_kwargs.items() if f"env.{k}" not in self.pinned}
+        text = json.dumps({"agent": agent, "env": env, "reset": self.reset}, sort_keys=True)
         return f"{self.algo}-{hashlib.sha1(text.encode()).hexdigest()[:10]}"
 
 
@@ -99,6 +122,7 @@ class SweepConfig:
     params: dict                           # runs + the protocol's budget options
     points: list[Point]
     swept: list[str] = field(default_factory=list)   # settings that vary across points
+    pinned: dict = field(default_factory=dict)       # [pinned]: NAMESPACE.KEY -> value
 
     @property
     def runs(self) -> int:
@@ -107,21 +131,38 @@ class SweepConfig:
     def cell(self, point: Point, algo: str) -> Cell:
         """The cell of ``algo`` at ``point``."""
         agent, env, reset = {}, {}, {}
-        for key, value in point.settings.items():
+        pinned = set()  # "agent.NAME" / "env.NAME" whose value comes from [pinned]
+        for key, value in [*self.pinned.items(), *point.settings.items()]:
             space, _, name = key.partition(".")
             if space == "agent" or space == algo:
                 agent[name] = value
+                target = f"agent.{name}"
             elif space == "env":
                 env[name] = value
+                target = f"env.{name}"
             elif space == "reset":
                 reset[name] = value
-        return Cell(algo, agent, env, reset)
+                continue
+            else:
+                continue
+            if key in self.pinned and key not in point.settings:
+                pinned.add(target)
+            else:
+                pinned.discard(target)
+        if algo in _control_names():  # a control ignores the agent settings it does not take
+            accepted = _accepted_agent_keys(algo)
+            agent = {k: v for k, v in agent.items() if k in accepted}
+            pinned = {k for k in pinned if not k.startswith("agent.") or k[len("agent."):] in accepted}
+        return Cell(algo, agent, env, reset, frozenset(pinned))
 
     def protocol_record(self, seed: int) -> dict:
         """What decides the results, for config.json (``points`` may only grow on resume)."""
-        return {"command": "sweep", "protocol": self.protocol, **self.params, "seed": seed,
-                "algos": self.algos,
-                "points": [{"name": p.name, "settings": p.settings} for p in self.points]}
+        record = {"command": "sweep", "protocol": self.protocol, **self.params, "seed": seed,
+                  "algos": self.algos,
+                  "points": [{"name": p.name, "settings": p.settings} for p in self.points]}
+        if self.pinned:
+            record["pinned"] = dict(self.pinned)
+        return record
 
 
 def _flatten(table: dict, where: str) -> dict:
@@ -152,6 +193,12 @@ def _accepted_agent_keys(algo: str) -> set[str]:
     return (base | set(cls._own_hyperparameters)) - set(getattr(cls, "fixed_hyperparameters", ()))
 
 
+def _control_names() -> set[str]:
+    from kac_gym.agents import CONTROLS
+
+    return set(CONTROLS)
+
+
 def _accepted_env_keys(protocol: str) -> set[str]:
     from kac_gym.envs import KACAcrobotEnv, KACCartPoleEnv
 
@@ -162,8 +209,10 @@ def _accepted_env_keys(protocol: str) -> set[str]:
 def _check_setting(key: str, where: str, protocol: str, algos: list[str], all_algos) -> None:
     """``key`` names something that exists."""
     space, _, name = key.partition(".")
-    if space == "agent":
+    if space == "agent":  # the controls take the agent settings they accept and ignore the rest
         refusing = [a for a in algos if name not in _accepted_agent_keys(a)]
+        if len(refusing) < len(algos):  # the controls ignore what they do not take
+            refusing = [a for a in refusing if a not in _control_names()]
         if refusing:
             takers = [a for a in algos if a not in refusing]
             hint = (f"; it is an argument of {', '.join(takers)} only: write "
@@ -243,9 +292,10 @@ def load_sweep(path: str) -> SweepConfig:
     if len(set(algos)) != len(algos):
         raise UsageError(f"{path}: algos lists an algorithm twice")
 
-    for table in ("fixed", "grid"):
+    for table in ("pinned", "fixed", "grid"):
         if not isinstance(raw.get(table, {}), dict):
             raise UsageError(f"{path}: [{table}] must be a table")
+    pinned = _flatten(raw.get("pinned", {}), f"{path} [pinned]")
     fixed = _flatten(raw.get("fixed", {}), f"{path} [fixed]")
     grid = _flatten(raw.get("grid", {}), f"{path} [grid]")
     explicit = raw.get("point", [])
@@ -265,7 +315,8 @@ def load_sweep(path: str) -> SweepConfig:
             raise UsageError(f"{where}: name must be a string")
         point_tables.append((name, _flatten({k: v for k, v in table.items() if k != "name"},
                                             where), where))
-    checks = [(k, v, f"{path} [fixed]") for k, v in fixed.items()]
+    checks = [(k, v, f"{path} [pinned]") for k, v in pinned.items()]
+    checks += [(k, v, f"{path} [fixed]") for k, v in fixed.items()]
     checks += [(k, v, f"{path} [grid]") for k, vs in grid.items() for v in vs]
     checks += [(k, v, where) for _, t, where in point_tables for k, v in t.items()]
     for key, value, where in checks:
@@ -293,7 +344,7 @@ def load_sweep(path: str) -> SweepConfig:
     if not isinstance(description, str):
         raise UsageError(f"{path}: description must be a string")
     return SweepConfig(path=str(path), protocol=protocol, description=description, algos=algos,
-                       params=params, points=points, swept=swept)
+                       params=params, points=points, swept=swept, pinned=pinned)
 
 
 # ----------------------------------------------------------------------------- start states

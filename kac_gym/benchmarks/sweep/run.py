@@ -103,15 +103,23 @@ class SweepStore:
 
 def _full_covariance_cells(cell: Cell, env) -> int | None:
     """Critic cells of a full-P critic (None for a diagonal / step-size critic)."""
+    from kac_gym.agents import ALGOS
+    from kac_gym.agents.generic_preset import FULL_P_MAX_CELLS
     from kac_gym.agents.presets import preset_for
 
-    if cell.algo == "ac" or (cell.algo == "kac"
-                             and cell.agent_kwargs.get("covariance", "full") == "diagonal"):
+    if cell.algo in ("ac", "random", "frozen"):  # a step-size critic, no critic, a diagonal P
         return None
-    h = {"hashing": "paper", **preset_for(env), **cell.agent_kwargs}
+    preset = preset_for(env, cell.agent_kwargs.get("preset", "default"))
+    per_agent = preset.pop("per_agent", {}).get(ALGOS[cell.algo].__name__, {})
+    h = {"hashing": "paper", "covariance": "full", **preset, **per_agent, **cell.agent_kwargs}
     if h["hashing"] == "none":
-        return h["n_tilings"] * (h["n_partitions"] + 1) ** env.observation_space.shape[0]
-    return h["critic_cells"]
+        n = h["n_tilings"] * (h["n_partitions"] + 1) ** env.observation_space.shape[0]
+    else:
+        n = h["critic_cells"]
+    if cell.algo == "kac" and (h["covariance"] == "diagonal" or
+                               (h["covariance"] == "auto" and n > FULL_P_MAX_CELLS)):
+        return None
+    return n
 
 
 def probe_cells(config: SweepConfig, cells: dict[str, Cell], where: dict[str, str]) -> None:
@@ -159,6 +167,8 @@ def check_resumable(out: Path, record: dict) -> None:
     stored = dict(entry["protocol"])
     old_points = stored.pop("points", [])
     wanted = {k: v for k, v in record.items() if k != "points"}
+    if "pinned" not in stored:  # recorded before its file stated its pins: the runs are the same
+        wanted.pop("pinned", None)
     problems = compare_protocols(stored, wanted)
     new_points = json.loads(json.dumps(record["points"]))
     missing = [p for p in old_points if p not in new_points]
@@ -171,6 +181,36 @@ def check_resumable(out: Path, record: dict) -> None:
             + "\n  ".join(problems)
             + "\nRerun with the same file to resume (more runs or extra points are allowed), "
               "or choose another --out.")
+
+
+def recorded_commit(out: Path) -> str | None:
+    """The git commit of the folder's last sweep invocation (None: no sweep or not known)."""
+    from kac_gym.benchmarks.store import load_config
+
+    entry = load_config(out)["commands"].get("sweep") or {}
+    return (entry.get("git") or {}).get("commit")
+
+
+def check_commit(out: Path, stored: str | None, n_done: int, n_missing: int, allow: bool) -> None:
+    """Refuse to add runs to a folder whose runs were recorded at another git commit.
+
+    The missing runs would run with this commit's code, beside finished runs of
+    another: a default changed in between would mix two configurations in one
+    table. Resuming a complete folder (it only rewrites the summaries) and a
+    folder without runs are always allowed; ``allow`` (``--allow-commit-change``)
+    overrides. Nothing is refused when either commit is unknown (not a git checkout).
+    """
+    from kac_gym.benchmarks.store import git_commit
+
+    if allow or n_done == 0 or n_missing == 0:
+        return
+    current = git_commit().get("commit")
+    if stored and current and stored != current:
+        raise UsageError(
+            f"{out} holds {n_done} runs recorded at git commit {stored[:12]}; this is commit "
+            f"{current[:12]}, and {n_missing} runs are missing: they would run with other code "
+            "than the finished ones. Check out the recorded commit to resume, choose another "
+            "--out, or pass --allow-commit-change.")
 
 
 # ----------------------------------------------------------------------------- summary
@@ -277,14 +317,22 @@ def execute_sweep(config: SweepConfig, args, out: Path):
 
     runtime = {"workers": args.workers, "backend": args.backend, "address": args.address,
                "file": config.path}
-    record_config(out, "sweep", record, runtime)
+    recorded = recorded_commit(out)
+    if recorded is None:  # a new folder: config.json first (cell folders without one are refused)
+        record_config(out, "sweep", record, runtime)
     spec = output_spec(config.protocol)
     store = SweepStore(out, spec, cells, config.runs, args.seed)
+    done = store.open()
+    check_commit(out, recorded, len(done), len(cells) * config.runs - len(done),
+                 getattr(args, "allow_commit_change", False))
+    if recorded is not None:  # after the commit check: a refused resume records nothing
+        record_config(out, "sweep", record, runtime)
     for key, cell in cells.items():
         (out / "cells" / key).mkdir(parents=True, exist_ok=True)
         write_json_atomic(out / "cells" / key / "cell.json",
                           {"algo": cell.algo, "agent_kwargs": cell.agent_kwargs,
                            "env_kwargs": cell.env_kwargs, "reset": cell.reset,
+                           "pinned": sorted(cell.pinned),
                            "protocol": config.protocol, **config.params, "seed": args.seed})
     jobs = (SweepJob(algo=cell.algo, run=run, seed=run_seed(args.seed, run),
                      agent_kwargs=dict(cell.agent_kwargs), env_kwargs=dict(cell.env_kwargs),
@@ -295,7 +343,7 @@ def execute_sweep(config: SweepConfig, args, out: Path):
     log.info("sweep: %d points x %d algorithms = %d distinct cells x %d runs",
              len(config.points), len(config.algos), len(cells), config.runs)
     run_jobs(jobs, len(cells) * config.runs, run_sweep_job, params,
-             done=store.open(), record=store.record, workers=args.workers, backend=args.backend,
+             done=done, record=store.record, workers=args.workers, backend=args.backend,
              address=args.address, progress=not args.quiet, desc="sweep")
 
     stats = {}
