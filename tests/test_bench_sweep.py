@@ -216,7 +216,7 @@ def test_the_random_control_ignores_agent_settings_but_not_an_unknown_one(tmp_pa
     config = _file(tmp_path, CONTROLS_ACROBOT + 'agent.sigma_reading = ["std", "variance"]\n')
     sweep = load_sweep(str(config))
     random_cells = {sweep.cell(p, "random").key for p in sweep.points}
-    assert len(sweep.points) == 4 and len(random_cells) == 2  # one per integrator, not per sigma
+    assert len(sweep.points) == 8 and len(random_cells) == 4  # one per physics, not per sigma
     assert sweep.cell(sweep.points[0], "random").agent_kwargs == {}
     only_random = _file(tmp_path, CONTROLS_ACROBOT.replace('algos = ["kac", "frozen", "random"]',
                                                            'algos = ["random"]')
