@@ -624,6 +624,13 @@ class BaseAgent:
 
         return generic_params(self)
 
+    def _loop_generic_args(self):
+        """(gparams, fparams) of the generic step for the fused loop (placeholders for the paper's step)."""
+        gen = self._generic_args()
+        if gen is None:
+            return np.zeros(5), np.zeros(11)
+        return gen, self._packed_args()[5]
+
     # -- learning: fused compiled loop ----------------------------------------------------
 
     def learn_trials(self, max_trials: int, max_steps: int | None = None, stop_on_success: bool = True,
@@ -661,10 +668,6 @@ class BaseAgent:
             raise ValueError(
                 f"learn_trials runs the compiled loop of KACCartPole-v0 / KACAcrobot-v0 only, "
                 f"not {base!r}; use learn(total_timesteps) for other envs")
-        if self._generic_args() is not None:
-            raise ValueError("learn_trials runs the paper's algorithm; the generic-preset options "
-                             "(step_size_per_tiling, td_scale_rate, clip_aware, KAC lam > 0, "
-                             "AC objective='residual') need learn()")
         max_trials = _check_int("max_trials", max_trials, maximum=MAX_TRIALS)
         if max_steps is None:
             spec = getattr(env, "spec", None)
@@ -693,8 +696,10 @@ class BaseAgent:
                 float(h["gamma"]), float(lam), float(critic_lr), float(alpha), float(h["k1"]), float(h["k2"]),
                 h["sigma_reading"] == "variance", float(h["action_scale"]), self.rng, int(max_trials),
                 int(max_steps), bool(stop_on_success), success_on_goal, int(total),
-                trial_steps, trial_success, traj, traj_actions, traj_buf, act_buf, *scratch)
-        loop = run_trials_kernel(env_kind, self.critic_kind, self.critic_cmac.mode)
+                trial_steps, trial_success, traj, traj_actions, traj_buf, act_buf, *scratch,
+                self.trace, self.stats, *self._loop_generic_args())
+        loop = run_trials_kernel(env_kind, self.critic_kind, self.critic_cmac.mode,
+                                 generic=self._generic_args() is not None)
         compile_s = ensure_compiled(loop, args)
         start = time.perf_counter()
         n_trials, env_steps, traj_len, _ = loop(*args)

@@ -32,6 +32,12 @@ from kac_gym.agents.agent_step import (
     specialized,
 )
 from kac_gym.agents.cmac import HASHING_MODES, cmac_active_cells_pair, cmac_address_constant
+from kac_gym.agents.generic_step import (CRITIC_DIAGONAL_KALMAN_LAMBDA, CRITIC_KALMAN_LAMBDA,
+                                         CRITIC_RESIDUAL_TD, GP_Q, GP_TD_RATE, act_generic,
+                                         generic_actor_update, scaled_td_error)
+from kac_gym.agents.kalman_lambda_critic import (diagonal_kalman_lambda_td_update,
+                                                 kalman_lambda_td_update)
+from kac_gym.agents.residual_td_critic import residual_td_lambda_update
 from kac_gym.envs.acrobot_dynamics import acrobot_step
 from kac_gym.envs.cartpole_dynamics import cartpole_step
 from kac_gym.jit import kernel
@@ -41,6 +47,12 @@ ENV_ACROBOT = 1
 ENV_NAMES = {ENV_CARTPOLE: "cartpole", ENV_ACROBOT: "acrobot"}
 #: CMAC address modes by the name of their specialization (``cmac.HASHING_MODES``)
 MODE_NAMES = {mode: name.replace("-", "_") for name, mode in HASHING_MODES.items()}
+#: every critic kind of the loop: the paper's, and those of the generic step
+LOOP_CRITIC_NAMES = {**CRITIC_NAMES, CRITIC_KALMAN_LAMBDA: "kalman_lambda",
+                     CRITIC_DIAGONAL_KALMAN_LAMBDA: "diagonal_kalman_lambda",
+                     CRITIC_RESIDUAL_TD: "residual_td"}
+#: the kinds whose ``z`` is an eligibility trace, reset at every trial (as ``learn()`` does)
+TRACE_IN_Z = (CRITIC_RLS_TD, 3, CRITIC_RESIDUAL_TD)
 
 
 @kernel(inline=False)
@@ -103,11 +115,13 @@ def loop_buffers(kind: int, P: np.ndarray, work_len: int, n_obs: int, C_a: int, 
             np.empty(C_a, dtype=np.int64), np.empty(C_c, dtype=np.int64))
 
 
-def run_trials_kernel(env_kind: int, kind: int, mode: int):
+def run_trials_kernel(env_kind: int, kind: int, mode: int, generic: bool = False):
     """The compiled fused loop :func:`run_trials` of one env, critic kind and CMAC address mode.
 
-    ``env_kind`` (``ENV_*``), ``kind`` (``CRITIC_*``) and ``mode``
-    (``cmac.HASH_*``) are compile-time constants of the returned dispatcher:
+    ``env_kind`` (``ENV_*``), ``kind`` (``CRITIC_*`` of ``agent_step`` or
+    ``generic_step``), ``mode`` (``cmac.HASH_*``) and ``generic`` (the step of
+    :mod:`kac_gym.agents.generic_step`, else the paper's) are compile-time
+    constants of the returned dispatcher:
     numba prunes the branches of the other env and critics before typing, and
     LLVM those of the other address modes after inlining, so a run compiles
     (or loads from the disk cache) only the loop it uses. The dispatcher is
@@ -115,15 +129,15 @@ def run_trials_kernel(env_kind: int, kind: int, mode: int):
     """
     if env_kind not in ENV_NAMES:
         raise ValueError(f"unknown env kind {env_kind}")
-    if kind not in CRITIC_NAMES:
+    if kind not in (LOOP_CRITIC_NAMES if generic else CRITIC_NAMES):
         raise ValueError(f"unknown critic kind {kind}")
     if mode not in MODE_NAMES:
         raise ValueError(f"unknown CMAC address mode {mode}")
-    return _run_trials_kernel(int(env_kind), int(kind), int(mode))
+    return _run_trials_kernel(int(env_kind), int(kind), int(mode), bool(generic))
 
 
 @functools.lru_cache(maxsize=None)
-def _run_trials_kernel(env_kind: int, kind: int, mode: int):
+def _run_trials_kernel(env_kind: int, kind: int, mode: int, generic: bool):
     """Build the dispatcher of one (env, critic kind) loop (see :func:`run_trials_kernel`).
 
     The three constants are closure variables (numba's disk cache keys a
@@ -139,7 +153,7 @@ def _run_trials_kernel(env_kind: int, kind: int, mode: int):
                    gamma, lam, critic_lr, alpha, k1, k2, sigma_is_variance, action_scale,
                    agent_rng, max_trials, max_steps, stop_on_success, success_on_goal, total_timesteps,
                    trial_steps, trial_success, traj, traj_actions, traj_buf, act_buf,
-                   obs, idx_a, idx_c, idx_a_next, idx_next):
+                   obs, idx_a, idx_c, idx_a_next, idx_next, trace, stats, gparams, fparams):
         """Run up to ``max_trials`` trials of at most ``max_steps`` steps each.
 
         A trial ends at a terminal (failure / goal) or after ``max_steps`` steps
@@ -147,8 +161,15 @@ def _run_trials_kernel(env_kind: int, kind: int, mode: int):
         reaching the goal (``success_on_goal``, acrobot) or by lasting
         ``max_steps`` steps (cart-pole). Stops after the first success if
         ``stop_on_success``, or once ``total_timesteps`` env steps are done (if
-        > 0). The eligibility trace ``z`` of the trace-based critics is reset at
-        every trial (``kind`` >= 2).
+        > 0). The eligibility traces are reset at every trial: ``z`` of the
+        trace-based critics (``TRACE_IN_Z``) and, with the generic step,
+        KAC(lambda)'s ``trace``.
+
+        With ``generic`` (a closure constant) the step is that of
+        ``generic_step.learn_step_generic``: the clipping-aware exploration of
+        ``act_generic`` (``fparams``, ``gparams`` as ``learn()`` packs them), the
+        KAC(lambda) and residual-TD critics, the running TD-error scale
+        (``stats``) and the clipping-aware actor update; else the paper's step.
 
         The actor's and the critic's CMACs share their tiles (``low``, ``high``,
         ``offsets``, ``M`` and the address ``mode`` of the closure: the agents'
@@ -187,9 +208,12 @@ def _run_trials_kernel(env_kind: int, kind: int, mode: int):
         for trial in range(max_trials):
             if trial > 0 or not first_reset_done:
                 _reset(state, env_rng, reset_low, reset_high, draw_reset, cast_reset_float32)
-            if kind >= 2:
+            if kind == TRACE_IN_Z[0] or kind == TRACE_IN_Z[1] or kind == TRACE_IN_Z[2]:
                 for i in range(z.shape[0]):
                     z[i] = 0.0
+            if generic:
+                for i in range(trace.shape[0]):
+                    trace[i] = 0.0
             _observe(state, obs)
             cmac_active_cells_pair(obs, low, high, offsets, M, N_a, N_c, address_mode, K_a, K_c, idx_a, idx_c)
             steps = 0
@@ -198,7 +222,10 @@ def _run_trials_kernel(env_kind: int, kind: int, mode: int):
                 traj_buf[0, i] = obs[i]
             while True:
                 noise = agent_rng.standard_normal()
-                a_mean, a_noisy, sigma = act(w, v, idx_a, idx_c, k1, k2, sigma_is_variance, noise)
+                if generic:
+                    a_mean, a_noisy, sigma = act_generic(w, v, idx_a, idx_c, fparams, gparams, noise)
+                else:
+                    a_mean, a_noisy, sigma = act(w, v, idx_a, idx_c, k1, k2, sigma_is_variance, noise)
                 # the float32 action the Gymnasium path sends to the env (BaseAgent._env_action)
                 # min(1.0, max(-1.0, u)) with Python's semantics (NaN -> -1.0), as selects
                 # (numba's builtin min / max on floats are slow)
@@ -219,9 +246,25 @@ def _run_trials_kernel(env_kind: int, kind: int, mode: int):
                 # critic cells of s' (here with the actor's), critic update, actor update
                 cmac_active_cells_pair(obs, low, high, offsets, M, N_a, N_c, address_mode, K_a, K_c,
                                        idx_a_next, idx_next)
-                delta = critic_update(kind, v, P, z, idx_c, idx_next, reward, gamma, lam, critic_lr,
-                                      terminated, work)
-                actor_update(w, idx_a, delta, a_noisy, a_mean, sigma, alpha)
+                if not generic:
+                    delta = critic_update(kind, v, P, z, idx_c, idx_next, reward, gamma, lam, critic_lr,
+                                          terminated, work)
+                    actor_update(w, idx_a, delta, a_noisy, a_mean, sigma, alpha)
+                else:  # generic_step.learn_step_generic, without learn()'s log sums
+                    if kind == CRITIC_KALMAN_LAMBDA:
+                        delta = kalman_lambda_td_update(v, P, trace, idx_c, idx_next, reward, gamma, lam,
+                                                        gparams[GP_Q], terminated, work)
+                    elif kind == CRITIC_DIAGONAL_KALMAN_LAMBDA:
+                        delta = diagonal_kalman_lambda_td_update(v, z, trace, idx_c, idx_next, reward, gamma,
+                                                                 lam, gparams[GP_Q], terminated)
+                    elif kind == CRITIC_RESIDUAL_TD:
+                        delta = residual_td_lambda_update(v, z, idx_c, idx_next, reward, gamma, lam,
+                                                          critic_lr, terminated)
+                    else:
+                        delta = critic_update(kind, v, P, z, idx_c, idx_next, reward, gamma, lam, critic_lr,
+                                              terminated, work)
+                    d = scaled_td_error(delta, stats, gparams[GP_TD_RATE])
+                    generic_actor_update(w, idx_a, d, a_noisy, a_mean, sigma, alpha, gparams)
                 if terminated:
                     # a goal (acrobot), never a non-finite state (which also terminates)
                     success = success_on_goal and reward > 0.0
@@ -249,5 +292,6 @@ def _run_trials_kernel(env_kind: int, kind: int, mode: int):
                 break
         return n_trials, env_steps, traj_len, reached_total
 
-    name = f"run_trials_{ENV_NAMES[env_kind]}_{CRITIC_NAMES[kind]}_{MODE_NAMES[mode]}"
+    step = "_generic" if generic else ""
+    name = f"run_trials_{ENV_NAMES[env_kind]}_{LOOP_CRITIC_NAMES[kind]}_{MODE_NAMES[mode]}{step}"
     return njit(cache=True, _nrt=False, error_model="numpy")(specialized(run_trials, name))
