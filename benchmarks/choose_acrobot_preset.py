@@ -1,7 +1,7 @@
 """Apply REPLICATION.md's pre-registered preset rule for the book's acrobot to sweep summaries.
 
     python benchmarks/choose_acrobot_preset.py benchmarks/results/sweeps/acrobot_book_ingredients \
-        benchmarks/results/sweeps/acrobot_book_build benchmarks/results/sweeps/acrobot_book_fastahc_cells
+        benchmarks/results/sweeps/acrobot_book_build benchmarks/results/sweeps/acrobot_book_fastahc
     python benchmarks/choose_acrobot_preset.py --markdown FOLDER ...   # the tables of REPLICATION.md
 
 Per agent: candidates are every point of the sweeps (a point where the frozen
@@ -58,7 +58,7 @@ def choose(table: pd.DataFrame, algo: str) -> pd.Series:
     best = t["success"].max()
     ties = t[t["success"] >= best - TIE].copy()
     ties["mean_key"] = ties["mean"].fillna(float("inf"))
-    order = {"acrobot_book_ingredients": 0, "acrobot_book_build": 1, "acrobot_book_fastahc_cells": 2}
+    order = {"acrobot_book_ingredients": 0, "acrobot_book_build": 1, "acrobot_book_fastahc": 2}
     ties["sweep_key"] = ties["sweep"].map(order).fillna(3)
     ties["t_key"] = (ties["name"] != "T").astype(int)
     return ties.sort_values(["mean_key", "t_key", "sweep_key", "point"]).iloc[0]
