@@ -36,14 +36,24 @@ import numba.core.typing.typeof
 KERNEL_OPTIONS = {"cache": True, "_nrt": False, "error_model": "numpy"}
 
 
-def kernel(func=None, *, inline: bool = True):
+def kernel(func=None, *, inline: bool = True, dispatch: bool = False):
     """``numba.njit`` with kac_gym's kernel options; ``inline=False`` for a kernel kept as a call.
 
     Use as ``@kernel`` (inlined into compiled callers by LLVM) or
     ``@kernel(inline=False)`` (a real call: code run once per trial, or
     cold paths whose inlining would only cost compile time).
+
+    ``@kernel(dispatch=True)`` is for the few functions that branch on a
+    compile-time constant argument (the critic kind of the step body): they
+    are inlined in numba's IR (``inline="always"``), so that the caller's
+    constant prunes the other branches before typing and each
+    specialization compiles only the kernels it runs. They only branch and
+    call kernels, so their IR inlining costs little compile time.
     """
-    decorator = numba.njit(forceinline=inline, **KERNEL_OPTIONS)
+    if dispatch:
+        decorator = numba.njit(inline="always", **KERNEL_OPTIONS)
+    else:
+        decorator = numba.njit(forceinline=inline, **KERNEL_OPTIONS)
     if func is None:
         return decorator
     return decorator(func)

@@ -41,7 +41,7 @@ def test_exploration_sigma_equals_reference():
 
 def test_actor_update_by_hand_counts_repeated_cells():
     w = np.zeros(5)
-    actor_update(w, np.array([1, 3, 3, 4]), 0.5, 0.3, 0.1, 0.4, 2.0)
+    actor_update(w, np.array([1, 3, 3, 4]), 0.5, 0.3, 0.1, 0.4, 2.0, False, -1.0, 1.0)
     step = 2.0 * 0.5 * (0.3 - 0.1) / 0.4  # 0.5
     np.testing.assert_allclose(w, [0.0, step, 0.0, 2 * step, step], rtol=1e-15)
 
@@ -59,8 +59,9 @@ def test_actor_update_and_linear_output_equal_reference():
         sigma = exploration_sigma(rng.normal(), 0.4, 0.5)
         noisy = mean + sigma * rng.standard_normal()
         delta = rng.standard_normal()
-        actor_update(w, idx, delta, noisy, mean, sigma, 0.5)
-        actor_update_reference(w2, idx, delta, noisy, mean, sigma, 0.5)
+        clip = bool(rng.integers(2))
+        actor_update(w, idx, delta, noisy, mean, sigma, 0.5, clip, -0.5, 0.5)
+        actor_update_reference(w2, idx, delta, noisy, mean, sigma, 0.5, clip, -0.5, 0.5)
         np.testing.assert_array_equal(w, w2)
 
 
@@ -77,5 +78,5 @@ def test_actor_update_skips_when_sigma_underflows():
     assert sigma == 0.0
     for update in (actor_update, actor_update_reference):
         w = np.ones(5)
-        update(w, np.array([0, 1]), 1.0, 0.0, 0.0, sigma, 0.5)
+        update(w, np.array([0, 1]), 1.0, 0.0, 0.0, sigma, 0.5, False, -1.0, 1.0)
         np.testing.assert_array_equal(w, np.ones(5))

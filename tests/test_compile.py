@@ -15,19 +15,20 @@ import kac_gym  # noqa: F401
 from bench_helpers import TINY_CARTPOLE, run_cli
 from kac_gym.agents import make_agent
 from kac_gym.agents import agent_step, cmac, fused_loop
+from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.benchmarks.execution import Job, RunResult
 from kac_gym.benchmarks.execution import _first_job_of_each
 from kac_gym.jit import CompileWatch, ensure_compiled
 
 
-@pytest.mark.parametrize("algo, kind", [("kac", agent_step.CRITIC_KALMAN), ("fast-ahc", agent_step.CRITIC_RLS_TD),
-                                        ("ac", agent_step.CRITIC_TD)])
+@pytest.mark.parametrize("algo, kind", [("kac", CriticKind.KALMAN), ("fast-ahc", CriticKind.RLS_TD),
+                                        ("ac", CriticKind.TD)])
 def test_one_loop_per_critic_kind_with_one_signature(algo, kind):
     for seed in (0, 1):  # a second agent reuses the same specialization
         first = make_agent(algo, "KACCartPole-v0", seed=seed).learn_trials(max_trials=3, max_steps=50)
     loop = fused_loop.run_trials_kernel(fused_loop.ENV_CARTPOLE, kind, cmac.HASH_PAPER)
     assert loop is fused_loop.run_trials_kernel(fused_loop.ENV_CARTPOLE, kind, cmac.HASH_PAPER)
-    assert loop.py_func.__name__ == f"run_trials_cartpole_{agent_step.CRITIC_NAMES[kind]}_paper"
+    assert loop.py_func.__name__ == f"run_trials_cartpole_{kind.label}_paper"
     assert len(loop.signatures) == 1
     assert first.compile_s == 0.0  # ran in this process before: nothing to compile or load
 
@@ -61,11 +62,11 @@ def test_unknown_specializations_are_refused():
     with pytest.raises(ValueError, match="critic kind"):
         fused_loop.run_trials_kernel(fused_loop.ENV_CARTPOLE, 9, cmac.HASH_PAPER)
     with pytest.raises(ValueError, match="env kind"):
-        fused_loop.run_trials_kernel(7, agent_step.CRITIC_TD, cmac.HASH_PAPER)
+        fused_loop.run_trials_kernel(7, CriticKind.TD, cmac.HASH_PAPER)
     with pytest.raises(ValueError, match="address mode"):
-        fused_loop.run_trials_kernel(fused_loop.ENV_CARTPOLE, agent_step.CRITIC_TD, 11)
+        fused_loop.run_trials_kernel(fused_loop.ENV_CARTPOLE, CriticKind.TD, 11)
     with pytest.raises(ValueError, match="critic kind"):
-        agent_step.learn_step_kernel(5)
+        agent_step.learn_step_kernel(9)
 
 
 def test_ensure_compiled_and_compile_watch():

@@ -1,20 +1,17 @@
-"""The generic preset's step (off the paper's tasks): TD-error scale, clipping-aware actor, wiring."""
+"""The options of the generic preset (off the paper's tasks): TD-error scale, clipping-aware actor, wiring."""
 
 import numpy as np
 import pytest
 
 from kac_gym import ACAgent, FastAHCAgent, KACAgent
 from kac_gym.agents.generic_preset import FULL_P_MAX_CELLS, GENERIC_PRESET
-from kac_gym.agents.generic_step import (CRITIC_DIAGONAL_KALMAN_LAMBDA, CRITIC_KALMAN_LAMBDA,
-                                         GP_A_HIGH, GP_A_LOW, GP_CLIP_AWARE, act_generic,
-                                         generic_actor_update, scaled_td_error)
-from kac_gym.agents.agent_step import FP_K1, FP_K2, FP_SIGMA_IS_VARIANCE
+from kac_gym.agents.actor import act, actor_update
+from kac_gym.agents.critic_kind import CriticKind
+from kac_gym.agents.td_error import scaled_td_error, scaled_td_error_reference
 
 
-def _gparams(clip):
-    g = np.zeros(5)
-    g[GP_A_LOW], g[GP_A_HIGH], g[GP_CLIP_AWARE] = -1.0, 1.0, 1.0 if clip else 0.0
-    return g
+def _update(w, idx, delta, a_noisy, a_mean, sigma, alpha, clip):
+    actor_update(w, idx, delta, a_noisy, a_mean, sigma, alpha, clip, -1.0, 1.0)
 
 
 def test_td_error_scale_by_hand():
@@ -25,6 +22,10 @@ def test_td_error_scale_by_hand():
     assert scaled_td_error(4.0, stats, 0.01) == pytest.approx(4.0 / np.sqrt(10.0), rel=1e-7)
     np.testing.assert_allclose(stats, [10.0, 2.0])
     assert scaled_td_error(3.0, np.zeros(2), 0.0) == 3.0  # off
+    a, b = np.zeros(2), np.zeros(2)
+    for delta in np.random.default_rng(0).standard_normal(50) * 10:
+        assert scaled_td_error(delta, a, 0.05) == scaled_td_error_reference(delta, b, 0.05)
+    np.testing.assert_array_equal(a, b)
 
 
 def test_clipping_aware_actor_by_hand():
@@ -32,24 +33,23 @@ def test_clipping_aware_actor_by_hand():
     w[1] = 0.6  # a = 0.6 + 0.6 + 0 = 1.2, above the bound 1
     # the update uses a' - clip(a) = 1.5 - 1 = 0.5; step = 0.1 * 2 * 0.5 / 0.5 = 0.2 > 0 pushes
     # a saturated mean further out: skipped
-    generic_actor_update(w, idx, 2.0, 1.5, 1.2, 0.5, 0.1, _gparams(True))
+    _update(w, idx, 2.0, 1.5, 1.2, 0.5, 0.1, True)
     np.testing.assert_array_equal(w, [0, 0.6, 0, 0])
     # a negative TD error pulls it back: step = 0.1 * -2 * 0.5 / 0.5 = -0.2, once per occurrence
-    generic_actor_update(w, idx, -2.0, 1.5, 1.2, 0.5, 0.1, _gparams(True))
+    _update(w, idx, -2.0, 1.5, 1.2, 0.5, 0.1, True)
     np.testing.assert_allclose(w, [0, 0.2, -0.2, 0])
     # without clipping awareness: eq. (13) as printed, step = 0.1 * 2 * 0.3 / 0.5 = 0.12
     w2 = np.zeros(4)
-    generic_actor_update(w2, idx, 2.0, 1.5, 1.2, 0.5, 0.1, _gparams(False))
+    _update(w2, idx, 2.0, 1.5, 1.2, 0.5, 0.1, False)
     np.testing.assert_allclose(w2, [0, 0.24, 0.12, 0])
 
 
 def test_clipping_aware_exploration_centres_the_noise_on_the_clipped_mean():
     w, v = np.array([3.0]), np.zeros(1)
-    f = np.zeros(7)
-    f[FP_K1], f[FP_K2], f[FP_SIGMA_IS_VARIANCE] = 1.0, 0.0, 0.0
-    a, a_noisy, sigma = act_generic(w, v, np.array([0]), np.array([0]), f, _gparams(True), 0.5)
+    cells = np.array([0])
+    a, a_noisy, sigma = act(w, v, cells, cells, 1.0, 0.0, False, True, -1.0, 1.0, 0.5)
     assert (a, sigma) == (3.0, 0.5) and a_noisy == pytest.approx(1.0 + 0.5 * 0.5)
-    a, a_noisy, _ = act_generic(w, v, np.array([0]), np.array([0]), f, _gparams(False), 0.5)
+    a, a_noisy, _ = act(w, v, cells, cells, 1.0, 0.0, False, False, -1.0, 1.0, 0.5)
     assert a_noisy == pytest.approx(3.25)
 
 
@@ -58,8 +58,8 @@ def test_generic_preset_applies_off_the_papers_envs_only():
     h = kac.hyperparameters
     assert h["hashing"] == "hash" and h["tilings"] == "asymmetric" and h["step_size_per_tiling"]
     assert h["lam"] == GENERIC_PRESET["per_agent"]["KACAgent"]["lam"] > 0
-    assert kac.critic_cmac.num_cells > FULL_P_MAX_CELLS and kac.critic_kind == CRITIC_DIAGONAL_KALMAN_LAMBDA
-    assert KACAgent("Pendulum-v1", critic_cells=64, seed=0).critic_kind == CRITIC_KALMAN_LAMBDA
+    assert kac.critic_cmac.num_cells > FULL_P_MAX_CELLS and kac.critic_kind == CriticKind.DIAGONAL_KALMAN_LAMBDA
+    assert KACAgent("Pendulum-v1", critic_cells=64, seed=0).critic_kind == CriticKind.KALMAN_LAMBDA
     assert ACAgent("Pendulum-v1").hyperparameters["lam"] == GENERIC_PRESET["per_agent"]["ACAgent"]["lam"]
     for env_id in ("KACCartPole-v0", "KACAcrobot-v0"):
         for cls in (KACAgent, FastAHCAgent, ACAgent):
@@ -68,8 +68,6 @@ def test_generic_preset_applies_off_the_papers_envs_only():
             assert not h["step_size_per_tiling"] and h["td_scale_rate"] == 0.0 and not h["clip_aware"]
         h = KACAgent(env_id).hyperparameters
         assert (h["lam"], h["covariance"], h["process_noise"]) == (0.0, "full", 0.0)
-    with pytest.raises(ValueError, match="learn_trials"):
-        KACAgent("KACCartPole-v0", lam=0.5).learn_trials(max_trials=1, max_steps=5)
 
 
 @pytest.mark.parametrize("cls,kw", [(KACAgent, {}), (KACAgent, {"critic_cells": 64}),

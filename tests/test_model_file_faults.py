@@ -34,7 +34,7 @@ def test_bytesio_round_trip(cls):
     assert agent.save(buf) is buf
     buf.seek(0)
     loaded = cls.load(buf)
-    for name in ("w", "v", "P", "z"):
+    for name in ("w", "v", "P", "p_diag", "trace"):
         np.testing.assert_array_equal(getattr(agent, name), getattr(loaded, name))
     obs = np.array([0.01, -0.02, 0.01, 0.0])
     np.testing.assert_array_equal(agent.predict(obs)[0], loaded.predict(obs)[0])
@@ -123,10 +123,10 @@ def test_asymmetric_and_indefinite_P_are_refused(kac_members):
 
 def test_negative_diagonal_variance_is_refused():
     members = saved_members("kac", covariance="diagonal")
-    z = load_array(members, "z").copy()
-    z[0] = -1.0
+    p_diag = load_array(members, "p_diag").copy()
+    p_diag[0] = -1.0
     with pytest.raises(CorruptModelError, match="negative variance"):
-        _load_bytes(build_zip({**members, "arrays/z.npy": npy_bytes(z)}))
+        _load_bytes(build_zip({**members, "arrays/p_diag.npy": npy_bytes(p_diag)}))
 
 
 # ----------------------------------------------------------------------------- item 5

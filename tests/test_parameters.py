@@ -14,7 +14,7 @@ OBS = np.array([0.01, -0.02, 0.03, 0.1], dtype=np.float32)
 def test_round_trip(cls):
     trained = cls("KACCartPole-v0", seed=0).learn(2_000)
     params = trained.get_parameters()
-    assert set(params) == {"w", "v", "P", "z", "trace", "stats"}
+    assert set(params) == {"w", "v", "P", "p_diag", "trace", "stats"}
     fresh = cls("KACCartPole-v0", seed=1)
     fresh.set_parameters(params)
     for name, array in fresh.get_parameters().items():

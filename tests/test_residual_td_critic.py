@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from kac_gym import ACAgent
-from kac_gym.agents.generic_step import CRITIC_RESIDUAL_TD
+from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.kalman_lambda_critic import kalman_lambda_td_update_reference
 from kac_gym.agents.residual_td_critic import (residual_td_lambda_update,
                                               residual_td_lambda_update_reference)
@@ -65,9 +65,8 @@ def test_same_trace_and_direction_as_kac_lambda():
 
 def test_agent_option():
     agent = ACAgent("Pendulum-v1", seed=0, objective="residual")
-    assert agent.critic_kind == CRITIC_RESIDUAL_TD
-    assert ACAgent("Pendulum-v1", seed=0).critic_kind != CRITIC_RESIDUAL_TD
+    assert agent.critic_kind == CriticKind.RESIDUAL_TD
+    assert ACAgent("Pendulum-v1", seed=0).critic_kind != CriticKind.RESIDUAL_TD
     with pytest.raises(ValueError, match="objective"):
         ACAgent("Pendulum-v1", objective="bellman")
-    with pytest.raises(ValueError, match="learn_trials"):
-        ACAgent("KACCartPole-v0", objective="residual").learn_trials(max_trials=1, max_steps=5)
+    assert ACAgent("KACCartPole-v0", objective="residual").learn_trials(max_trials=1, max_steps=5).env_steps > 0

@@ -21,7 +21,7 @@ def test_round_trip_identical_predictions(algo, tmp_path):
                                   loaded.predict(obs, deterministic=True)[0])
     # the RNG state travels too: stochastic predictions agree
     np.testing.assert_array_equal(agent.predict(obs)[0], loaded.predict(obs)[0])
-    for name in ("w", "v", "P", "z"):
+    for name in ("w", "v", "P", "p_diag", "trace"):
         np.testing.assert_array_equal(getattr(agent, name), getattr(loaded, name))
     assert loaded.num_timesteps == agent.num_timesteps == 2000
     assert loaded.hyperparameters == agent.hyperparameters
@@ -48,7 +48,7 @@ def test_file_contains_no_pickle(tmp_path):
         assert "data.json" in names
         assert all(n == "data.json" or (n.startswith("arrays/") and n.endswith(".npy")) for n in names)
         data = json.loads(zf.read("data.json"))
-        assert data["class"] == "KACAgent" and data["format_version"] == 1
+        assert data["class"] == "KACAgent" and data["format_version"] == 2
         for n in names:
             raw = zf.read(n)
             assert b"\x80\x04\x95" not in raw and b"cnumpy" not in raw  # pickle protocol 4 / numpy pickles

@@ -6,9 +6,8 @@ import math
 
 import numpy as np
 
-from kac_gym.agents.agent_step import CRITIC_TD
 from kac_gym.agents.base_agent import BaseAgent, _check_choice, _check_float, register_agent_class
-from kac_gym.agents.generic_step import CRITIC_RESIDUAL_TD
+from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.params_doc import document_common_params
 
 
@@ -25,8 +24,7 @@ class ACAgent(BaseAgent):
     with the same actor and CMACs as KAC. ``objective="residual"`` (beyond
     the paper, an experiment's critic) takes the gradient of the Bellman
     residual instead, the objective of KAC's Kalman critic
-    (:mod:`kac_gym.agents.residual_td_critic`: ``e = gamma lambda e + dphi``;
-    ``learn()`` only).
+    (:mod:`kac_gym.agents.residual_td_critic`: ``e = gamma lambda e + dphi``).
 
     {env_param}
     :param critic_lr: the critic's step size (the paper does not give it; default 0.01)
@@ -52,9 +50,9 @@ class ACAgent(BaseAgent):
         h["objective"] = _check_choice("objective", h.get("objective") or "td", ("td", "residual"))
 
     @property
-    def critic_kind(self) -> int:
-        return CRITIC_RESIDUAL_TD if self.hyperparameters["objective"] == "residual" else CRITIC_TD
+    def critic_kind(self) -> CriticKind:
+        return CriticKind.RESIDUAL_TD if self.hyperparameters["objective"] == "residual" else CriticKind.TD
 
     def _init_parameters(self) -> None:
         super()._init_parameters()
-        self.z = np.zeros(self.critic_cmac.num_cells)  # eligibility trace
+        self.trace = np.zeros(self.critic_cmac.num_cells)  # eligibility trace e

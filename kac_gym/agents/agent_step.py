@@ -1,73 +1,132 @@
-"""One step of the actor-critic learner (Algorithm 1 of the paper), compiled.
+"""One step of the actor-critic learner (Algorithm 1 of the paper), compiled: the one step body.
 
-The pieces shared by the Gymnasium ``learn()`` path and the fused training
-loop (inlined into one compiled loop):
+The same code runs in ``learn()`` (the Gymnasium path, through the packed
+kernels below) and in the fused trial loop (``fused_loop.run_trials``,
+inlined):
 
-- the actor's and the critic's cells of s (eq. 14-17): one
-  ``cmac_active_cells_pair`` call, as the agents' two CMACs share their tiles
-  (:func:`cmacs_share_tiles`);
-- :func:`act`: mean action (eq. 10), exploration width (eq. 12) and the noisy
-  action (eq. 11); :func:`policy_step` is the cells + act (used by predict);
-- :func:`critic_update`: the critic update of the agent's kind (KAC eq. 4-9,
-  Fast-AHC's RLS-TD(lambda), AC's TD(lambda)), then ``actor_update`` (eq. 13);
-- the packed kernels below: the same steps for ``learn()``, with fewer
-  arguments per call.
+- :func:`~kac_gym.agents.actor.act`: mean action (eq. 10), exploration width
+  (eq. 12) and the noisy action (eq. 11), centred on the clipped mean with
+  ``clip_aware``;
+- :func:`learn_step`: the cells of s' (eq. 14-17: one
+  ``cmac_active_cells_pair`` call, as the agents' two CMACs share their
+  tiles, :func:`cmacs_share_tiles`), the critic update of the agent's kind
+  (:func:`critic_update`: KAC eq. 4-9 full / diagonal, Fast-AHC's
+  RLS-TD(lambda), AC's TD(lambda), KAC(lambda) full / diagonal,
+  residual-gradient TD(lambda)), the actor's TD-error scale
+  (``td_scale_rate``, 0: off) and the actor update (eq. 13, clipping-aware
+  with ``clip_aware``).
 
-The critic kind is an integer. The fused loop and ``learn()``'s
-:func:`learn_step_kernel` take it as a compile-time constant (a closure
-variable): :func:`critic_update` is inlined in numba's IR, so numba prunes
-the other critics' branches before typing and each specialization compiles
-only its critic. The kernels themselves are inlined by LLVM (``kac_gym.jit``).
+With the options beyond the paper off (``td_scale_rate = 0``,
+``clip_aware = False``) the arithmetic is the paper's step bit for bit.
+
+The critic kind (:class:`~kac_gym.agents.critic_kind.CriticKind`) is a
+compile-time constant of every compiled caller (a closure variable):
+:func:`learn_step` and :func:`critic_update` are inlined in numba's IR
+(``@kernel(dispatch=True)``), so numba prunes the other critics' branches
+before typing and each specialization compiles only its critic. Everything
+else is inlined by LLVM (``kac_gym.jit``).
 """
 
 from __future__ import annotations
 
 import functools
-import math
 
-from numba import njit
+import numpy as np
 
-from kac_gym.agents.actor import actor_update, exploration_sigma, linear_output
-from kac_gym.agents.cmac import cmac_active_cells, cmac_active_cells_pair
+from kac_gym.agents.actor import act, actor_update, linear_output
+from kac_gym.agents.cmac import cmac_active_cells, cmac_active_cells_pair, cmac_address_constant
+from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.kalman_critic import diagonal_kalman_td_update, kalman_td_update
+from kac_gym.agents.kalman_lambda_critic import (diagonal_kalman_lambda_td_update,
+                                                 kalman_lambda_td_update)
+from kac_gym.agents.residual_td_critic import residual_td_lambda_update
 from kac_gym.agents.rls_td_critic import rls_td_update
 from kac_gym.agents.td_critic import td_lambda_update
+from kac_gym.agents.td_error import scaled_td_error
 from kac_gym.jit import kernel
 
-CRITIC_KALMAN = 0
-CRITIC_DIAGONAL_KALMAN = 1
-CRITIC_RLS_TD = 2
-CRITIC_TD = 3
+# module-level aliases: numba prunes a branch on ``kind == _KALMAN`` (a global constant),
+# not on ``kind == CriticKind.KALMAN`` (an attribute lookup)
+_KALMAN = CriticKind.KALMAN
+_DIAGONAL_KALMAN = CriticKind.DIAGONAL_KALMAN
+_RLS_TD = CriticKind.RLS_TD
+_TD = CriticKind.TD
+_KALMAN_LAMBDA = CriticKind.KALMAN_LAMBDA
+_DIAGONAL_KALMAN_LAMBDA = CriticKind.DIAGONAL_KALMAN_LAMBDA
+
+
+@kernel(dispatch=True)
+def critic_update(kind, v, P, p_diag, trace, support, idx_c, idx_next, reward, gamma, lam, critic_lr, q,
+                  terminal, work):
+    """Update the critic of kind ``kind`` (a constant) on (s, r, s'); return the TD error.
+
+    delta = r + gamma V(s') - V(s), with V(s') = 0 at a terminal (eq. 4).
+    ``P``: the N x N matrix of the full-covariance kinds; ``p_diag``: diag(P)
+    of the diagonal kinds; ``trace``: the eligibility trace of the traced
+    kinds (``CriticKind.has_trace``), ``support`` the list of its nonzero
+    entries (diagonal KAC(lambda), :mod:`kac_gym.agents.traces`); ``q``: KAC(lambda)'s process noise;
+    ``critic_lr``: the step size of TD(lambda) / residual TD(lambda). An
+    array a kind does not use is a placeholder.
+    """
+    if kind == _KALMAN:
+        return kalman_td_update(v, P, idx_c, idx_next, reward, gamma, terminal, work)
+    if kind == _DIAGONAL_KALMAN:
+        return diagonal_kalman_td_update(v, p_diag, idx_c, idx_next, reward, gamma, terminal)
+    if kind == _RLS_TD:
+        return rls_td_update(v, P, trace, idx_c, idx_next, reward, gamma, lam, terminal, work)
+    if kind == _TD:
+        return td_lambda_update(v, trace, idx_c, idx_next, reward, gamma, lam, critic_lr, terminal)
+    if kind == _KALMAN_LAMBDA:
+        return kalman_lambda_td_update(v, P, trace, idx_c, idx_next, reward, gamma, lam, q, terminal, work)
+    if kind == _DIAGONAL_KALMAN_LAMBDA:
+        return diagonal_kalman_lambda_td_update(v, p_diag, trace, support, idx_c, idx_next, reward, gamma, lam,
+                                                q, terminal)
+    return residual_td_lambda_update(v, trace, idx_c, idx_next, reward, gamma, lam, critic_lr, terminal)
+
+
+@kernel(dispatch=True)
+def learn_step(kind, next_obs, reward, terminal, v, P, p_diag, trace, support, stats, work, w,
+               idx_a, idx_c, idx_a_next, idx_next, low, high, offsets, tiles, hyper, a_mean, a_noisy, sigma):
+    """The learning half of a step (eq. 4-17) after the action ``a'`` of :func:`~kac_gym.agents.actor.act`.
+
+    ``tiles = (M, N_a, N_c, mode, K_a, K_c)`` (the shared tiles' partitions,
+    the two CMACs' sizes, address mode and constants) and ``hyper = (gamma,
+    lam, critic_lr, q, alpha, td_rate, clip_aware, a_low, a_high)`` are tuples
+    of scalars (a call takes at most 30 arguments before CPython packs them,
+    which numba's IR inlining refuses; LLVM keeps tuple members in registers).
+
+    1. the actor's / critic's cells of s' into ``idx_a_next`` / ``idx_next``
+       (CMACs sharing their tiles);
+    2. the critic update of ``kind`` on (s, r, s') (:func:`critic_update`),
+       ``idx_c`` the critic cells of s;
+    3. the actor update (13) on the cells ``idx_a`` of s, with delta scaled
+       by its running scale (``stats``, rate ``td_rate``; 0: unscaled) and
+       clipping-aware if ``clip_aware`` (bounds ``a_low`` / ``a_high`` in
+       actor units).
+
+    Returns the (unscaled) TD error delta.
+    """
+    M, N_a, N_c, mode, K_a, K_c = tiles
+    gamma, lam, critic_lr, q, alpha, td_rate, clip_aware, a_low, a_high = hyper
+    cmac_active_cells_pair(next_obs, low, high, offsets, M, N_a, N_c, mode, K_a, K_c, idx_a_next, idx_next)
+    delta = critic_update(kind, v, P, p_diag, trace, support, idx_c, idx_next, reward, gamma, lam, critic_lr,
+                          q, terminal, work)
+    actor_update(w, idx_a, scaled_td_error(delta, stats, td_rate), a_noisy, a_mean, sigma, alpha,
+                 clip_aware, a_low, a_high)
+    return delta
 
 
 @kernel
 def policy_step(obs, w, v, a_low, a_high, a_offsets, a_M, a_N, a_mode,
                 c_low, c_high, c_offsets, c_M, c_N, c_mode, idx_a, idx_c,
-                k1, k2, sigma_is_variance, noise):
-    """Act in state ``obs``; fill ``idx_a`` / ``idx_c`` with its active cells.
+                k1, k2, sigma_is_variance, clip_aware, act_low, act_high, noise):
+    """Act in state ``obs`` with two CMACs of any tiles (``predict``); fills ``idx_a`` / ``idx_c``.
 
-    a      = psi(s)' w                              (eq. 10)
-    sigma  = k1 / (1 + exp(k2 V(s)))                 (eq. 12)
-    a'     = a + std * noise,  noise ~ N(0, 1)       (eq. 11)
-
-    where std = sigma (sigma read as a standard deviation) or sqrt(sigma)
-    (read as a variance). Returns ``(a, a', sigma)``.
+    Returns ``(a, a', sigma)`` of :func:`~kac_gym.agents.actor.act`.
     """
     cmac_active_cells(obs, a_low, a_high, a_offsets, a_M, a_N, a_mode, idx_a)
     cmac_active_cells(obs, c_low, c_high, c_offsets, c_M, c_N, c_mode, idx_c)
-    return act(w, v, idx_a, idx_c, k1, k2, sigma_is_variance, noise)
-
-
-@kernel
-def act(w, v, idx_a, idx_c, k1, k2, sigma_is_variance, noise):
-    """Eq. (10)-(12) from the active cells ``idx_a`` (actor) and ``idx_c`` (critic) of s.
-
-    Returns ``(a, a', sigma)``, see :func:`policy_step`.
-    """
-    a_mean = linear_output(w, idx_a)
-    sigma = exploration_sigma(linear_output(v, idx_c), k1, k2)
-    std = math.sqrt(sigma) if sigma_is_variance else sigma
-    return a_mean, a_mean + std * noise, sigma
+    return act(w, v, idx_a, idx_c, k1, k2, sigma_is_variance, clip_aware, act_low, act_high, noise)
 
 
 def cmacs_share_tiles(a_low, a_high, a_offsets, a_M, a_mode, c_low, c_high, c_offsets, c_M, c_mode):
@@ -90,53 +149,66 @@ def cmacs_share_tiles(a_low, a_high, a_offsets, a_M, a_mode, c_low, c_high, c_of
     return True
 
 
-@njit(cache=True, inline="always")  # numba IR inlining: a constant kind prunes the other critics
-def critic_update(kind, v, P, z, idx_c, idx_next, reward, gamma, lam, critic_lr, terminal, work):
-    """Update the critic of the given kind on (s, r, s'); return the TD error.
+# ----------------------------------------------------------------------------- packed parameters
+# numba's dispatch costs per argument, so learn()'s kernels take the CMAC and
+# hyperparameter scalars packed in two small arrays; the fused loop takes the
+# same arrays and unpacks them once, before its loops (the scalars then stay
+# in registers).
 
-    delta = r + gamma V(s') - V(s), with V(s') = 0 at a terminal (eq. 4).
-    ``P`` is the covariance (full kinds), ``z`` the eligibility trace (RLS-TD,
-    TD) or the diagonal of P (diagonal Kalman).
-    """
-    if kind == CRITIC_KALMAN:
-        return kalman_td_update(v, P, idx_c, idx_next, reward, gamma, terminal, work)
-    if kind == CRITIC_DIAGONAL_KALMAN:
-        return diagonal_kalman_td_update(v, z, idx_c, idx_next, reward, gamma, terminal)
-    if kind == CRITIC_RLS_TD:
-        return rls_td_update(v, P, z, idx_c, idx_next, reward, gamma, lam, terminal, work)
-    return td_lambda_update(v, z, idx_c, idx_next, reward, gamma, lam, critic_lr, terminal)
-
-
-# ----------------------------------------------------------------------------- packed kernels of learn()
-# The Gymnasium path calls a kernel or two per env step; numba's dispatch
-# costs per argument, so these take the CMAC / hyperparameter scalars packed
-# in two small arrays and keep the cells of s' for the next step (the
-# features are a pure function of the observation). They need CMACs that
-# share their tiles (``cmacs_share_tiles``) and do exactly the arithmetic of
-# the fused loop.
-
-#: iparams layout (int64): critic kind, M, N_a, N_c, mode, K_a, K_c
+#: iparams layout (int64): critic kind, M, N_a, N_c, address mode, address constants of the two CMACs
 IP_KIND, IP_M, IP_N_A, IP_N_C, IP_MODE, IP_K_A, IP_K_C = range(7)
 #: fparams layout (float64): gamma, lambda, critic step size, alpha, k1, k2, sigma-is-variance (0 / 1),
-#: then the sums that learn_step_packed adds to for learn()'s log: delta, sigma, V(s), steps
-FP_GAMMA, FP_LAM, FP_CRITIC_LR, FP_ALPHA, FP_K1, FP_K2, FP_SIGMA_IS_VARIANCE = range(7)
-FP_SUM_TD_ERROR, FP_SUM_SIGMA, FP_SUM_VALUE, FP_SUM_STEPS = range(7, 11)
+#: process noise q, TD-scale rate, clipping-aware (0 / 1), the action bounds in actor units, action_scale
+(FP_GAMMA, FP_LAM, FP_CRITIC_LR, FP_ALPHA, FP_K1, FP_K2, FP_SIGMA_IS_VARIANCE, FP_Q, FP_TD_RATE,
+ FP_CLIP_AWARE, FP_A_LOW, FP_A_HIGH, FP_ACTION_SCALE) = range(13)
+#: then the sums learn_step_packed adds to for learn()'s log: delta, sigma, V(s), steps
+FP_SUM_TD_ERROR, FP_SUM_SIGMA, FP_SUM_VALUE, FP_SUM_STEPS = range(13, 17)
 
 
-@njit(cache=True)
+def pack_params(kind: int, M: int, N_a: int, N_c: int, mode: int, n_obs: int, *, gamma: float, lam: float,
+                critic_lr: float, alpha: float, k1: float, k2: float, sigma_is_variance: bool, q: float,
+                td_rate: float, clip_aware: bool, action_scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(iparams, fparams)`` of the packed kernels and the fused loop (sums zeroed).
+
+    The action bounds of the clipping-aware actor are ``+-1 / action_scale``
+    (the env's action is ``clip(action_scale a', -1, 1)``).
+    """
+    iparams = np.array([int(kind), M, N_a, N_c, mode, cmac_address_constant(M, n_obs, N_a, mode),
+                        cmac_address_constant(M, n_obs, N_c, mode)], dtype=np.int64)
+    bound = 1.0 / action_scale
+    fparams = np.array([gamma, lam, critic_lr, alpha, k1, k2, 1.0 if sigma_is_variance else 0.0, q, td_rate,
+                        1.0 if clip_aware else 0.0, -bound, bound, action_scale, 0.0, 0.0, 0.0, 0.0])
+    return iparams, fparams
+
+
+@kernel
+def unpack_tiles(iparams):
+    """The ``tiles`` tuple of :func:`learn_step` from ``iparams``."""
+    return (iparams[IP_M], iparams[IP_N_A], iparams[IP_N_C], iparams[IP_MODE], iparams[IP_K_A],
+            iparams[IP_K_C])
+
+
+@kernel
+def unpack_hyper(fparams):
+    """The ``hyper`` tuple of :func:`learn_step` from ``fparams``."""
+    return (fparams[FP_GAMMA], fparams[FP_LAM], fparams[FP_CRITIC_LR], fparams[FP_Q], fparams[FP_ALPHA],
+            fparams[FP_TD_RATE], fparams[FP_CLIP_AWARE] != 0.0, fparams[FP_A_LOW], fparams[FP_A_HIGH])
+
+
+@kernel(inline=False)
 def act_packed(w, v, cells, fparams, noise):
-    """:func:`act` on the cached cells of s (``cells[0]`` actor, ``cells[1]`` critic)."""
-    return act(w, v, cells[0], cells[1], fparams[FP_K1], fparams[FP_K2],
-               fparams[FP_SIGMA_IS_VARIANCE] != 0.0, noise)
+    """:func:`~kac_gym.agents.actor.act` on the cached cells of s (``cells[0]`` actor, ``cells[1]`` critic)."""
+    return act(w, v, cells[0], cells[1], fparams[FP_K1], fparams[FP_K2], fparams[FP_SIGMA_IS_VARIANCE] != 0.0,
+               fparams[FP_CLIP_AWARE] != 0.0, fparams[FP_A_LOW], fparams[FP_A_HIGH], noise)
 
 
-@njit(cache=True)
+@kernel(inline=False)
 def policy_packed(obs, w, v, cells, low, high, offsets, iparams, fparams, noise):
-    """Cells of ``obs`` into ``cells[0]`` / ``cells[1]``, then :func:`act`."""
+    """Cells of ``obs`` into ``cells[0]`` / ``cells[1]``, then :func:`~kac_gym.agents.actor.act`."""
     cmac_active_cells_pair(obs, low, high, offsets, iparams[IP_M], iparams[IP_N_A], iparams[IP_N_C],
                            iparams[IP_MODE], iparams[IP_K_A], iparams[IP_K_C], cells[0], cells[1])
-    return act(w, v, cells[0], cells[1], fparams[FP_K1], fparams[FP_K2],
-               fparams[FP_SIGMA_IS_VARIANCE] != 0.0, noise)
+    return act(w, v, cells[0], cells[1], fparams[FP_K1], fparams[FP_K2], fparams[FP_SIGMA_IS_VARIANCE] != 0.0,
+               fparams[FP_CLIP_AWARE] != 0.0, fparams[FP_A_LOW], fparams[FP_A_HIGH], noise)
 
 
 @kernel
@@ -150,11 +222,6 @@ def end_learn_step(cells, fparams, delta, sigma, value):
     fparams[FP_SUM_SIGMA] += sigma
     fparams[FP_SUM_VALUE] += value
     fparams[FP_SUM_STEPS] += 1.0
-
-
-#: the critic kinds by name (the names of the compiled specializations)
-CRITIC_NAMES = {CRITIC_KALMAN: "kalman", CRITIC_DIAGONAL_KALMAN: "diagonal_kalman",
-                CRITIC_RLS_TD: "rls_td", CRITIC_TD: "td"}
 
 
 def specialized(func, name: str):
@@ -175,36 +242,30 @@ def learn_step_kernel(kind: int):
     prunes the other critics before typing, so ``learn()`` compiles (or loads
     from the disk cache) only the critic it uses.
     """
-    if kind not in CRITIC_NAMES:
-        raise ValueError(f"unknown critic kind {kind}")
-    return _learn_step_kernel(int(kind))
+    return _learn_step_kernel(CriticKind.of(kind))
 
 
 @functools.lru_cache(maxsize=None)
-def _learn_step_kernel(kind: int):
+def _learn_step_kernel(kind: CriticKind):
     """Build the dispatcher of :func:`learn_step_kernel` (``kind`` a closure constant)."""
+    kind_value = int(kind)
 
-    def learn_step_packed(next_obs, reward, terminal, v, P, z, work, w, cells, low, high, offsets,
-                          iparams, fparams, a_mean, a_noisy, sigma):
-        """Critic then actor update (eq. 4-13) on the cached cells of s; leaves the cells of s' in ``cells[0:2]``.
+    def learn_step_packed(next_obs, reward, terminal, v, P, p_diag, trace, support, stats, work, w, cells,
+                          low, high, offsets, iparams, fparams, a_mean, a_noisy, sigma):
+        """:func:`learn_step` on the cached cells of s; leaves the cells of s' in ``cells[0:2]``.
 
         ``cells``: int64[4, C], rows 0 / 1 the actor / critic cells of s, rows
-        2 / 3 scratch. The critic is that of the closure's ``kind`` (``iparams[IP_KIND]``
-        must agree). Adds delta, sigma, V(s) and 1 to the ``FP_SUM_*`` slots of
-        ``fparams`` (the sums behind ``learn()``'s ``train/*`` log; packed there
-        because every argument costs dispatch time). Returns delta.
+        2 / 3 scratch. The critic is that of the closure's ``kind``
+        (``iparams[IP_KIND]`` must agree). Adds delta, sigma, V(s) and 1 to
+        the ``FP_SUM_*`` slots of ``fparams`` (the sums behind ``learn()``'s
+        ``train/*`` log; packed there because every argument costs dispatch
+        time). Returns delta.
         """
-        idx_a = cells[0]
-        idx_c = cells[1]
-        idx_a_next = cells[2]
-        idx_next = cells[3]
-        value = linear_output(v, idx_c)  # V(s), before the critic update (as act saw it)
-        cmac_active_cells_pair(next_obs, low, high, offsets, iparams[IP_M], iparams[IP_N_A], iparams[IP_N_C],
-                               iparams[IP_MODE], iparams[IP_K_A], iparams[IP_K_C], idx_a_next, idx_next)
-        delta = critic_update(kind, v, P, z, idx_c, idx_next, reward, fparams[FP_GAMMA],
-                              fparams[FP_LAM], fparams[FP_CRITIC_LR], terminal, work)
-        actor_update(w, idx_a, delta, a_noisy, a_mean, sigma, fparams[FP_ALPHA])
+        value = linear_output(v, cells[1])  # V(s), before the critic update (as act saw it)
+        delta = learn_step(kind_value, next_obs, reward, terminal, v, P, p_diag, trace, support, stats, work, w,
+                           cells[0], cells[1], cells[2], cells[3], low, high, offsets,
+                           unpack_tiles(iparams), unpack_hyper(fparams), a_mean, a_noisy, sigma)
         end_learn_step(cells, fparams, delta, sigma, value)
         return delta
 
-    return njit(cache=True)(specialized(learn_step_packed, f"learn_step_packed_{CRITIC_NAMES[kind]}"))
+    return kernel(inline=False)(specialized(learn_step_packed, f"learn_step_packed_{kind.label}"))

@@ -24,8 +24,6 @@ import gymnasium as gym
 import numpy as np
 
 from kac_gym.agents.agent_step import (
-    CRITIC_DIAGONAL_KALMAN,
-    CRITIC_KALMAN,
     FP_SUM_SIGMA,
     FP_SUM_STEPS,
     FP_SUM_TD_ERROR,
@@ -33,18 +31,20 @@ from kac_gym.agents.agent_step import (
     act_packed,
     cmacs_share_tiles,
     learn_step_kernel,
+    pack_params,
     policy_packed,
     policy_step,
 )
-from kac_gym.agents.cmac import CMAC, cmac_address_constant
+from kac_gym.agents.cmac import CMAC
+from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.env_checks import check_spaces_match, is_vec_env, unwrap_vec_env
-from kac_gym.agents.fused_loop import ENV_ACROBOT, ENV_CARTPOLE, loop_buffers, run_trials_kernel
+from kac_gym.agents.fused_loop import (ENV_ACROBOT, ENV_CARTPOLE, loop_buffers, protocol_params,
+                                       run_trials_kernel, trial_buffers)
 from kac_gym.agents.generic_preset import ADAPTATION_DEFAULTS, validate_adaptations
-from kac_gym.agents.generic_step import (act_generic_packed, learn_step_generic,
-                                         policy_generic_packed)
 from kac_gym.agents.logger import Logger, check_tensorboard_log, configure_sb3_logger
 from kac_gym.agents.params_doc import document_common_params
 from kac_gym.agents.presets import preset_for
+from kac_gym.agents.traces import trace_support
 from kac_gym.agents.limits import (MAX_CELLS, MAX_OBS_DIM, MAX_PARTITIONS, MAX_STEPS, MAX_TILINGS,
                                   MAX_TIMESTEPS, MAX_TRIALS, check_int)
 from kac_gym.agents.serialization import check_covariance, open_agent_zip, write_agent_zip
@@ -94,10 +94,6 @@ class TrialsResult:
 
 # ----------------------------------------------------------------------------- validation
 
-def _check_int(name: str, value, minimum: int = 1, maximum: int | None = None) -> int:
-    return check_int(name, value, minimum, maximum)
-
-
 def _check_float(name: str, value, low: float, high: float, low_open: bool, high_open: bool = False) -> float:
     try:
         finite = not isinstance(value, bool) and isinstance(value, numbers.Real) and math.isfinite(value)
@@ -120,7 +116,7 @@ def _check_timesteps(name: str, value) -> int:
         if not (math.isfinite(value) and float(value).is_integer()):
             raise ValueError(f"{name} must be a whole number of steps, got {value!r}")
         value = int(value)
-    return _check_int(name, value, minimum=0, maximum=MAX_TIMESTEPS)
+    return check_int(name, value, minimum=0, maximum=MAX_TIMESTEPS)
 
 
 def _check_choice(name: str, value, choices) -> str:
@@ -149,14 +145,15 @@ class BaseAgent:
     {common_params}
 
     Beyond the paper (keyword arguments; off in the paper presets, on in the
-    generic preset of :mod:`kac_gym.agents.generic_preset`; ``learn()`` only):
+    generic preset of :mod:`kac_gym.agents.generic_preset`; ``learn()`` and
+    ``learn_trials`` alike):
     ``step_size_per_tiling`` (divide alpha and critic_lr by C),
     ``td_scale_rate`` (rate of the running TD-error scale of eq. (13), 0 =
     off) and ``clip_aware`` (clipping-aware exploration and actor update).
     """
 
-    #: critic kind constant of :mod:`kac_gym.agents.agent_step`; set by subclasses
-    critic_kind: int = -1
+    #: the critic update (a :class:`~kac_gym.agents.critic_kind.CriticKind`); set by subclasses
+    critic_kind: CriticKind
     #: names of the subclass' own hyperparameters, in signature order
     _own_hyperparameters: tuple[str, ...] = ()
     #: episodes in ep_info_buffer, the window of rollout/ep_rew_mean and rollout/ep_len_mean (SB3's default)
@@ -216,10 +213,10 @@ class BaseAgent:
             raise ValueError(f"action_space must have shape (1,) (one continuous action), got {act_space.shape}")
         if not (np.all(np.isfinite(act_space.low)) and np.all(np.isfinite(act_space.high))):
             raise ValueError("action_space must be bounded (finite low and high)")
-        n = _check_int("observation dimensions", obs_space.shape[0], maximum=MAX_OBS_DIM)
+        n = check_int("observation dimensions", obs_space.shape[0], maximum=MAX_OBS_DIM)
         h = dict(hyper)
         for key, cap in _SIZE_CAPS.items():
-            h[key] = _check_int(key, h[key], maximum=cap)
+            h[key] = check_int(key, h[key], maximum=cap)
         h["hashing"] = _check_choice("hashing", h["hashing"], ("paper", "mixed_radix", "hash", "none"))
         h["tilings"] = _check_choice("tilings", h["tilings"], ("uniform", "asymmetric"))
         h["alpha"] = _check_float("alpha", h["alpha"], 0.0, math.inf, low_open=False)
@@ -284,11 +281,12 @@ class BaseAgent:
         """Zero actor and critic weights (Table I); critic state set by subclasses."""
         self.w = np.zeros(self.actor_cmac.num_cells)  # actor weights
         self.v = np.zeros(self.critic_cmac.num_cells)  # critic weights
-        self.P = np.zeros((1, 1))  # covariance (full-P critics)
-        self.z = np.zeros(1)  # trace (RLS-TD, TD) or diagonal of P
+        self.P = np.zeros((1, 1))  # covariance / inverse correlation (CriticKind.full_covariance)
+        self.p_diag = np.zeros(1)  # diag(P) (CriticKind.diagonal_covariance)
+        self.trace = np.zeros(1)  # eligibility trace (CriticKind.has_trace)
+        self.stats = np.zeros(2)  # running TD-error scale of the actor (td_scale_rate > 0)
+        self._support = np.zeros(2, dtype=np.int64)  # the trace's nonzero entries (_critic_arrays)
         self._work = np.zeros(2 * self.critic_cmac.num_cells)
-        self.trace = np.zeros(1)  # KAC(lambda)'s trace of dphi (generic step)
-        self.stats = np.zeros(2)  # running TD-error scale (generic step)
 
     def set_random_seed(self, seed: int | None) -> None:
         """Seed the agent's Generator; the env's next reset gets a derived seed.
@@ -356,8 +354,10 @@ class BaseAgent:
 
     def _policy(self, obs64: np.ndarray, noise: float):
         h = self.hyperparameters
+        bound = 1.0 / h["action_scale"]
         return policy_step(obs64, self.w, self.v, *self._cmac_args(), self._idx_a, self._idx_c,
-                           h["k1"], h["k2"], h["sigma_reading"] == "variance", noise)
+                           h["k1"], h["k2"], h["sigma_reading"] == "variance", h["clip_aware"], -bound, bound,
+                           noise)
 
     def _env_action(self, a_noisy: float) -> np.ndarray:
         """a' -> the env's action: clip(action_scale a', -1, 1) mapped affinely onto the Box."""
@@ -410,9 +410,9 @@ class BaseAgent:
         return obs
 
     def _start_trial(self) -> None:
-        if self.critic_kind in (2, 3, 6):  # RLS-TD, TD and residual TD reset their trace per trial
-            self.z[:] = 0.0
-        self.trace[:] = 0.0  # KAC(lambda)'s trace likewise
+        if CriticKind(self.critic_kind).has_trace:  # the eligibility trace restarts with every trial
+            self.trace[:] = 0.0
+            self._support[0] = 0
 
     def learn(self, total_timesteps: int, callback=None, log_interval: int | None = 4,
               tb_log_name: str = "run", reset_num_timesteps: bool = True, progress_bar: bool = False):
@@ -435,7 +435,7 @@ class BaseAgent:
             progress_bar: show a tqdm progress bar.
         """
         total_timesteps = _check_timesteps("total_timesteps", total_timesteps)
-        log_interval = 0 if log_interval is None else _check_int("log_interval", log_interval, minimum=0)
+        log_interval = 0 if log_interval is None else check_int("log_interval", log_interval, minimum=0)
         env = self._require_env()
         if reset_num_timesteps:
             self.num_timesteps = 0
@@ -457,8 +457,8 @@ class BaseAgent:
             cb.on_training_start(locals(), globals())
             cb.on_rollout_start()
         packed = self._packed_args()
-        gen = self._generic_args()  # None: the paper's step
-        learn_step = learn_step_kernel(self.critic_kind) if gen is None else None
+        learn_step = learn_step_kernel(self.critic_kind)
+        P, p_diag, trace, support = self._critic_arrays()
         cached = False  # the cells of obs are already in packed[0] (obs is the last s')
         obs = self._reset_env() if self._last_obs is None else self._last_obs
         ep_reward, ep_len = getattr(self, "_ep_reward", 0.0), getattr(self, "_ep_len", 0)
@@ -467,29 +467,18 @@ class BaseAgent:
         try:
             while self.num_timesteps < target:
                 # the cells of a cached obs come from the last step's (checked) new_obs
-                obs64 = None if cached else _finite_observation(obs)
-                if gen is not None:
-                    if cached:
-                        a_mean, a_noisy, sigma = act_generic_packed(self.w, self.v, packed[0], packed[5], gen,
-                                                                    self.rng.standard_normal())
-                    else:
-                        a_mean, a_noisy, sigma = policy_generic_packed(obs64, self.w, self.v, *packed, gen,
-                                                                       self.rng.standard_normal())
-                elif cached:
-                    a_mean, a_noisy, sigma = act_packed(self.w, self.v, packed[0], packed[5], self.rng.standard_normal())
+                if cached:
+                    a_mean, a_noisy, sigma = act_packed(self.w, self.v, packed[0], packed[5],
+                                                        self.rng.standard_normal())
                 else:
-                    a_mean, a_noisy, sigma = policy_packed(obs64, self.w, self.v, *packed, self.rng.standard_normal())
+                    a_mean, a_noisy, sigma = policy_packed(_finite_observation(obs), self.w, self.v, *packed,
+                                                           self.rng.standard_normal())
                 action = self._env_action(a_noisy)
                 new_obs, reward, terminated, truncated, info = env.step(action)
                 self.num_timesteps += 1
                 reward, terminated = float(reward), bool(terminated)
-                if gen is not None:
-                    learn_step_generic(_finite_observation(new_obs), reward, terminated, self.v, self.P,
-                                       self.z, self.trace, self._work, self.w, *packed, gen, self.stats,
-                                       a_mean, a_noisy, sigma)
-                else:
-                    learn_step(_finite_observation(new_obs), reward, terminated, self.v, self.P,
-                               self.z, self._work, self.w, *packed, a_mean, a_noisy, sigma)
+                learn_step(_finite_observation(new_obs), reward, terminated, self.v, P, p_diag, trace, support,
+                           self.stats, self._work, self.w, *packed, a_mean, a_noisy, sigma)
                 cached = True  # cleared below when obs becomes a reset observation
                 ep_reward += reward
                 ep_len += 1
@@ -589,16 +578,34 @@ class BaseAgent:
         a, c = self.actor_cmac, self.critic_cmac
         assert a.C == c.C and cmacs_share_tiles(a.low, a.high, a.offsets, a.M, a.mode,
                                                 c.low, c.high, c.offsets, c.M, c.mode)
-        h = self.hyperparameters
-        lam, critic_lr, alpha = self._critic_scalars()
-        n = c.n
-        iparams = np.array([self.critic_kind, c.M, a.N, c.N, c.mode,
-                            cmac_address_constant(c.M, n, a.N, c.mode),
-                            cmac_address_constant(c.M, n, c.N, c.mode)], dtype=np.int64)
-        fparams = np.array([h["gamma"], lam, critic_lr, alpha, h["k1"], h["k2"],
-                            1.0 if h["sigma_reading"] == "variance" else 0.0, 0.0, 0.0, 0.0, 0.0])
+        iparams, fparams = self._pack_params()
         cells = np.zeros((4, c.C), dtype=np.int64)
         return (cells, c.low, c.high, c.offsets, iparams, fparams)
+
+    def _pack_params(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(iparams, fparams)`` of :func:`~kac_gym.agents.agent_step.pack_params` for this agent."""
+        a, c = self.actor_cmac, self.critic_cmac
+        h = self.hyperparameters
+        lam, critic_lr, alpha = self._critic_scalars()
+        return pack_params(self.critic_kind, c.M, a.N, c.N, c.mode, c.n, gamma=h["gamma"], lam=lam,
+                           critic_lr=critic_lr, alpha=alpha, k1=h["k1"], k2=h["k2"],
+                           sigma_is_variance=h["sigma_reading"] == "variance",
+                           q=float(h.get("process_noise", 0.0)), td_rate=h["td_scale_rate"],
+                           clip_aware=h["clip_aware"], action_scale=h["action_scale"])
+
+    def _critic_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(P, p_diag, trace, support)`` of the step body (1-element placeholders where unused).
+
+        ``support`` lists the nonzero entries of the trace (``traces.trace_support``),
+        rebuilt from the trace here: the trace may have been set or loaded since.
+        """
+        self._support = trace_support(self.trace)
+        return self.P, self.p_diag, self.trace, self._support
+
+    @property
+    def z(self) -> np.ndarray:
+        """The array earlier versions called ``z``: ``p_diag`` (diagonal KAC) or ``trace`` (the others)."""
+        return self.p_diag if CriticKind(self.critic_kind).diagonal_covariance else self.trace
 
     def _warn_if_diverged(self) -> bool:
         """Warn (RuntimeWarning) and return True if the weights are no longer finite."""
@@ -617,12 +624,6 @@ class BaseAgent:
         h = self.hyperparameters
         per = float(h["n_tilings"]) if h.get("step_size_per_tiling") else 1.0
         return float(h.get("lam", 0.0)), float(h.get("critic_lr", 0.0)) / per, h["alpha"] / per
-
-    def _generic_args(self):
-        """gparams of :mod:`kac_gym.agents.generic_step`, or None for the paper's step."""
-        from kac_gym.agents.generic_preset import generic_params
-
-        return generic_params(self)
 
     # -- learning: fused compiled loop ----------------------------------------------------
 
@@ -661,45 +662,34 @@ class BaseAgent:
             raise ValueError(
                 f"learn_trials runs the compiled loop of KACCartPole-v0 / KACAcrobot-v0 only, "
                 f"not {base!r}; use learn(total_timesteps) for other envs")
-        if self._generic_args() is not None:
-            raise ValueError("learn_trials runs the paper's algorithm; the generic-preset options "
-                             "(step_size_per_tiling, td_scale_rate, clip_aware, KAC lam > 0, "
-                             "AC objective='residual') need learn()")
-        max_trials = _check_int("max_trials", max_trials, maximum=MAX_TRIALS)
+        max_trials = check_int("max_trials", max_trials, maximum=MAX_TRIALS)
         if max_steps is None:
             spec = getattr(env, "spec", None)
             max_steps = spec.max_episode_steps if spec is not None and spec.max_episode_steps else default_steps
-        max_steps = _check_int("max_steps", max_steps, maximum=MAX_STEPS)
-        total = 0 if total_timesteps is None else _check_int("total_timesteps", total_timesteps,
+        max_steps = check_int("max_steps", max_steps, maximum=MAX_STEPS)
+        total = 0 if total_timesteps is None else check_int("total_timesteps", total_timesteps,
                                                              maximum=MAX_TIMESTEPS)
         reset_low, reset_high, draw, cast32 = _reset_distribution(env_kind, base, reset_options)
         self._reset_env(reset_options)  # seeds the env on the first call, draws the first initial state
-        h = self.hyperparameters
-        lam, critic_lr, alpha = self._critic_scalars()
-        trial_steps = np.zeros(max_trials, dtype=np.int64)
-        trial_success = np.zeros(max_trials, dtype=np.bool_)
         n_obs = self.observation_space.shape[0]
-        traj = np.zeros((max_steps + 1, n_obs))
-        traj_actions = np.zeros(max_steps)
-        traj_buf = np.zeros((max_steps + 1, n_obs))
-        act_buf = np.zeros(max_steps)
+        buffers = trial_buffers(max_trials, max_steps, n_obs)
+        trial_steps, trial_success, traj, traj_actions = buffers[:4]
         state = np.array(base.state, dtype=np.float64)
-        P_work, work, *scratch = loop_buffers(self.critic_kind, self.P, self._work.shape[0], n_obs,
+        P, p_diag, trace, support = self._critic_arrays()
+        P_work, work, *scratch = loop_buffers(self.critic_kind, P, self._work.shape[0], n_obs,
                                               self.actor_cmac.C, self.critic_cmac.C)
-        # scalars as the exact Python types of every call (bool / int / float), so one
-        # compiled specialization per loop serves every call
-        args = (base.params, state, base.np_random, reset_low, reset_high, bool(draw), bool(cast32), True,
-                self.v, P_work, self.z, work, self.w, *self._shared_cmac_args(),
-                float(h["gamma"]), float(lam), float(critic_lr), float(alpha), float(h["k1"]), float(h["k2"]),
-                h["sigma_reading"] == "variance", float(h["action_scale"]), self.rng, int(max_trials),
-                int(max_steps), bool(stop_on_success), success_on_goal, int(total),
-                trial_steps, trial_success, traj, traj_actions, traj_buf, act_buf, *scratch)
+        # _reset_env drew the first trial's state
+        lparams = protocol_params(max_trials, max_steps, total, stop_on_success, success_on_goal, draw, cast32)
+        cells, low, high, offsets, iparams, fparams = self._packed_args()
+        args = (base.params, state, base.np_random, reset_low, reset_high, self.rng,
+                self.v, P_work, p_diag, trace, support, self.stats, work, self.w, low, high, offsets, iparams, fparams,
+                lparams, *buffers, *scratch)
         loop = run_trials_kernel(env_kind, self.critic_kind, self.critic_cmac.mode)
         compile_s = ensure_compiled(loop, args)
         start = time.perf_counter()
         n_trials, env_steps, traj_len, _ = loop(*args)
         wall = time.perf_counter() - start
-        self.P[...] = P_work[:, : self.P.shape[1]]
+        P[...] = P_work[:, : P.shape[1]]
         base.state = state
         self.num_timesteps += int(env_steps)
         self._episode_num += int(n_trials)
@@ -715,17 +705,18 @@ class BaseAgent:
     # -- persistence ----------------------------------------------------------------------
 
     def _arrays(self) -> dict[str, np.ndarray]:
-        return {"w": self.w, "v": self.v, "P": self.P, "z": self.z, "trace": self.trace, "stats": self.stats}
+        return {"w": self.w, "v": self.v, "P": self.P, "p_diag": self.p_diag, "trace": self.trace,
+                "stats": self.stats}
 
     def get_parameters(self) -> dict[str, np.ndarray]:
         """Copies of the learned parameters, SB3's ``get_parameters`` as a flat dict of arrays.
 
         ``"w"``: actor weights; ``"v"``: critic weights; ``"P"``: the
         critic's covariance (KAC ``covariance="full"``, Fast-AHC; else a
-        1 x 1 placeholder); ``"z"``: the eligibility trace (Fast-AHC, AC) or
-        diag(P) (KAC ``covariance="diagonal"``; else a placeholder);
-        ``"trace"``: KAC(lambda)'s trace; ``"stats"``: the running TD-error
-        scale of the generic preset (both placeholders otherwise).
+        1 x 1 placeholder); ``"p_diag"``: diag(P) (KAC ``covariance="diagonal"``;
+        else a placeholder); ``"trace"``: the eligibility trace (Fast-AHC,
+        AC, KAC(lambda); else a placeholder); ``"stats"``: the running
+        TD-error scale of ``td_scale_rate`` (mean of delta^2, steps).
         """
         return {name: array.copy() for name, array in self._arrays().items()}
 
@@ -740,6 +731,8 @@ class BaseAgent:
         """
         if isinstance(load_path_or_dict, Mapping):
             params = dict(load_path_or_dict)
+            if "z" in params and "p_diag" not in params:  # a dict of an earlier version (format 1)
+                params = self._renamed_format1(params)
         else:  # a saved model: loaded (and checked) as load() does
             params = BaseAgent.load(load_path_or_dict).get_parameters()
         current = self._arrays()
@@ -759,6 +752,19 @@ class BaseAgent:
             checked[name] = array
         for name, array in checked.items():
             current[name][...] = array
+
+    def _renamed_format1(self, params: dict) -> dict:
+        """A parameter dict of format 1 (``z``, see :func:`_stored_name`) with today's names."""
+        kind = CriticKind(self.critic_kind)
+        params = dict(params)
+        z = params.pop("z")
+        if kind.diagonal_covariance:
+            params["p_diag"] = z
+        else:
+            params["p_diag"] = self.p_diag.copy()  # the placeholder
+            if kind.has_trace and kind != CriticKind.KALMAN_LAMBDA:
+                params["trace"] = z
+        return params
 
     def save(self, path):
         """Save to a zip of JSON + ``.npy`` (no pickle); returns the path (or the file object).
@@ -794,13 +800,14 @@ class BaseAgent:
         with open_agent_zip(path) as model:
             agent = _agent_from_data(cls, model)
             for key, current in agent._arrays().items():
-                if key in ("trace", "stats") and key not in model.array_names:
-                    continue  # files saved before the generic preset: zeros
-                model.read_into(key, current)
-            if agent.critic_kind == CRITIC_KALMAN:  # RLS-TD's P is not symmetric in general
+                name = _stored_name(model, agent, key)
+                if name is not None:
+                    model.read_into(name, current)
+            kind = CriticKind(agent.critic_kind)
+            if kind == CriticKind.KALMAN:  # RLS-TD's P is not symmetric in general
                 check_covariance(model, agent.P)
-            elif agent.critic_kind == CRITIC_DIAGONAL_KALMAN and np.any(agent.z < 0):
-                raise model.error("arrays/z.npy", "holds a negative variance")
+            elif kind == CriticKind.DIAGONAL_KALMAN and np.any(agent.p_diag < 0):
+                raise model.error(f"arrays/{_stored_name(model, agent, 'p_diag')}.npy", "holds a negative variance")
         if env is not None:
             agent.set_env(env)
         return agent
@@ -818,6 +825,27 @@ def register_agent_class(cls):
     """Class decorator: make ``cls`` loadable by name."""
     _AGENT_CLASSES[cls.__name__] = cls
     return cls
+
+
+def _stored_name(model, agent, key: str) -> str | None:
+    """The member holding the agent's array ``key`` in a model file, or None (then it stays zero).
+
+    Format 1 files (before the rename) hold ``z``: diag(P) for the diagonal
+    kinds, the eligibility trace for RLS-TD / TD / residual TD (KAC(lambda)
+    kept its trace in ``trace``); files from before the generic preset have
+    no ``trace`` / ``stats``.
+    """
+    if model.data.get("format_version") != 1:
+        return key
+    kind = CriticKind(agent.critic_kind)
+    if key == "p_diag":
+        return "z" if kind.diagonal_covariance else None
+    if key == "trace" and kind.has_trace and kind not in (CriticKind.KALMAN_LAMBDA,
+                                                           CriticKind.DIAGONAL_KALMAN_LAMBDA):
+        return "z"
+    if key in ("trace", "stats") and key not in model.array_names:
+        return None
+    return key
 
 
 def _agent_from_data(cls, model):
@@ -856,7 +884,7 @@ def seeded_streams(seed: int | None) -> tuple[np.random.Generator, int | None]:
     """
     if seed is None:
         return np.random.default_rng(), None
-    seed = _check_int("seed", seed, minimum=0)
+    seed = check_int("seed", seed, minimum=0)
     agent_ss, env_ss = np.random.SeedSequence(seed).spawn(2)
     return np.random.default_rng(agent_ss), int(env_ss.generate_state(1, dtype=np.uint32)[0])
 

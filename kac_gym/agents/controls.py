@@ -19,15 +19,13 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from numba import njit
 
-from kac_gym.agents.base_agent import (TrialsResult, _check_int, _reset_distribution, register_agent_class,
-                                      seeded_streams)
-from kac_gym.agents.fused_loop import ENV_ACROBOT, ENV_CARTPOLE, _observe, _reset, keep_trajectory
+from kac_gym.agents.base_agent import TrialsResult, _reset_distribution, register_agent_class, seeded_streams
+from kac_gym.agents.fused_loop import (ENV_ACROBOT, ENV_CARTPOLE, protocol_params, run_trials_kernel,
+                                       trial_buffers)
 from kac_gym.agents.kac import KACAgent
-from kac_gym.agents.limits import MAX_STEPS, MAX_TRIALS
-from kac_gym.envs.acrobot_dynamics import acrobot_step
-from kac_gym.envs.cartpole_dynamics import cartpole_step
+from kac_gym.agents.limits import MAX_STEPS, MAX_TRIALS, check_int
+from kac_gym.jit import ensure_compiled
 
 
 @register_agent_class
@@ -57,65 +55,6 @@ class FrozenAgent(KACAgent):
         h["beta"] = 0.0
         h["lam"] = 0.0
         h["process_noise"] = 0.0
-
-
-@njit(cache=True)
-def _env_step(env_kind, state, action, params):
-    """One step of the env kernel of ``env_kind`` (the controls' loop holds both envs)."""
-    if env_kind == ENV_CARTPOLE:
-        return cartpole_step(state, action, params)
-    return acrobot_step(state, action, params)
-
-
-@njit(cache=True)
-def run_random_trials(env_kind, env_params, state, env_rng, reset_low, reset_high, draw_reset,
-                      cast_reset_float32, first_reset_done, agent_rng, max_trials, max_steps,
-                      stop_on_success, success_on_goal, trial_steps, trial_success,
-                      traj, traj_actions, traj_buf, act_buf, obs):
-    """The trial loop of :func:`~kac_gym.agents.fused_loop.run_trials` with ``u ~ uniform(-1, 1)``.
-
-    Same resets, trial ends and success rule; the env action is the float32
-    ``u`` (the normalized action). Returns ``(n_trials, env_steps, traj_len)``.
-    """
-    n_obs = state.shape[0]
-    env_steps = 0
-    n_trials = 0
-    traj_len = 0
-    have_success = False
-    for trial in range(max_trials):
-        if trial > 0 or not first_reset_done:
-            _reset(state, env_rng, reset_low, reset_high, draw_reset, cast_reset_float32)
-        _observe(state, obs)
-        for i in range(n_obs):
-            traj_buf[0, i] = obs[i]
-        steps = 0
-        success = False
-        while True:
-            action = np.float64(np.float32(agent_rng.uniform(-1.0, 1.0)))
-            reward, terminated = _env_step(env_kind, state, action, env_params)
-            steps += 1
-            env_steps += 1
-            _observe(state, obs)
-            act_buf[steps - 1] = action
-            for i in range(n_obs):
-                traj_buf[steps, i] = obs[i]
-            if terminated:
-                # a goal (acrobot), never a non-finite state (which also terminates)
-                success = success_on_goal and reward > 0.0
-                break
-            if steps >= max_steps:
-                success = not success_on_goal
-                break
-        trial_steps[trial] = steps
-        trial_success[trial] = success
-        n_trials += 1
-        if success or not have_success:
-            traj_len = steps
-            keep_trajectory(traj, traj_actions, traj_buf, act_buf, steps)
-            have_success = have_success or success
-        if success and stop_on_success:
-            break
-    return n_trials, env_steps, traj_len
 
 
 class RandomAgent:
@@ -162,8 +101,8 @@ class RandomAgent:
             raise ValueError(f"RandomAgent.learn_trials runs KACCartPole-v0 / KACAcrobot-v0 only, not {base!r}")
         if not (np.all(self.action_space.low == -1.0) and np.all(self.action_space.high == 1.0)):
             raise ValueError("RandomAgent expects the envs' Box(-1, 1) action space")
-        max_trials = _check_int("max_trials", max_trials, maximum=MAX_TRIALS)
-        max_steps = _check_int("max_steps", default_steps if max_steps is None else max_steps,
+        max_trials = check_int("max_trials", max_trials, maximum=MAX_TRIALS)
+        max_steps = check_int("max_steps", default_steps if max_steps is None else max_steps,
                                maximum=MAX_STEPS)
         low, high, draw, cast32 = _reset_distribution(env_kind, base, reset_options)
         if self._env_seed is not None:
@@ -172,20 +111,24 @@ class RandomAgent:
         else:
             self.env.reset(options=reset_options)
         n_obs = base.observation_space.shape[0]
-        trial_steps = np.zeros(max_trials, dtype=np.int64)
-        trial_success = np.zeros(max_trials, dtype=np.bool_)
-        traj = np.zeros((max_steps + 1, n_obs))
-        traj_actions = np.zeros(max_steps)
+        buffers = trial_buffers(max_trials, max_steps, n_obs)
+        trial_steps, trial_success, traj, traj_actions = buffers[:4]
         state = np.array(base.state, dtype=np.float64)
+        lparams = protocol_params(max_trials, max_steps, 0, stop_on_success, success_on_goal, draw, cast32)
+        # the fused loop of the agents with random actions: the agent's arrays are placeholders it never reads
+        f1, f2, i1 = np.zeros(1), np.zeros((1, 1)), np.zeros(1, dtype=np.int64)
+        args = (base.params, state, base.np_random, low, high, self.rng, f1, f2, f1, f1, i1, f1, f1, f1,
+                f1, f1, f2, np.zeros(7, dtype=np.int64), np.zeros(17), lparams, *buffers,
+                np.empty(n_obs), i1, i1, i1, i1)
+        loop = run_trials_kernel(env_kind, 0, 0, random_actions=True)
+        compile_s = ensure_compiled(loop, args)
         start = time.perf_counter()
-        n_trials, env_steps, traj_len = run_random_trials(
-            env_kind, base.params, state, base.np_random, low, high, draw, cast32, True, self.rng,
-            max_trials, max_steps, stop_on_success, success_on_goal, trial_steps, trial_success,
-            traj, traj_actions, np.zeros_like(traj), np.zeros(max_steps), np.empty(n_obs))
+        n_trials, env_steps, traj_len, _ = loop(*args)
         wall = time.perf_counter() - start
         base.state = state
         self.num_timesteps += int(env_steps)
         return TrialsResult(
             trial_steps=trial_steps[:n_trials].copy(), trial_success=trial_success[:n_trials].copy(),
             env_steps=int(env_steps), trajectory=traj[: traj_len + 1].copy() if record_trajectory else None,
-            actions=traj_actions[:traj_len].copy() if record_trajectory else None, wall_s=wall)
+            actions=traj_actions[:traj_len].copy() if record_trajectory else None, wall_s=wall,
+            compile_s=compile_s)

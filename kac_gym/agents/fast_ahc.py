@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from kac_gym.agents.agent_step import CRITIC_RLS_TD
 from kac_gym.agents.base_agent import BaseAgent, _check_float, register_agent_class
+from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.params_doc import document_common_params
 from kac_gym.agents.limits import check_full_covariance_cells
 
@@ -33,7 +33,7 @@ class FastAHCAgent(BaseAgent):
     {common_params}
     """
 
-    critic_kind = CRITIC_RLS_TD
+    critic_kind = CriticKind.RLS_TD
     _own_hyperparameters = ("beta", "lam")
 
     def __init__(self, env, *, beta: float | None = None, lam: float | None = None, **kwargs) -> None:
@@ -51,4 +51,4 @@ class FastAHCAgent(BaseAgent):
         N = self.critic_cmac.num_cells
         check_full_covariance_cells(N)
         self.P = self.hyperparameters["beta"] * np.eye(N)  # P0 = beta I
-        self.z = np.zeros(N)  # eligibility trace
+        self.trace = np.zeros(N)  # eligibility trace z

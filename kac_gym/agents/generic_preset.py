@@ -14,7 +14,7 @@ MountainCarContinuous-v0 (``benchmarks/README.md``, "Beyond the paper"):
 - a running TD-error scale for the actor (``td_scale_rate``), constant
   exploration (``k2 = 0``: sigma = k1 / 2, a standard deviation), and a
   clipping-aware actor update (``clip_aware``), see
-  :mod:`kac_gym.agents.generic_step`;
+  :mod:`kac_gym.agents.actor` and :mod:`kac_gym.agents.td_error`;
 - critics with eligibility traces: AC's TD(lambda), Fast-AHC's
   RLS-TD(lambda), KAC(lambda) (:mod:`kac_gym.agents.kalman_lambda_critic`).
 
@@ -83,16 +83,3 @@ def validate_adaptations(h: dict) -> None:
     if isinstance(rate, bool) or not isinstance(rate, numbers.Real) or not 0.0 <= rate <= 1.0:
         raise ValueError(f"td_scale_rate must be in [0, 1], got {rate!r}")
     h["td_scale_rate"] = float(rate)
-
-
-def generic_params(agent) -> np.ndarray | None:
-    """The ``gparams`` array of :mod:`kac_gym.agents.generic_step`, or None (the paper's step)."""
-    from kac_gym.agents.generic_step import CRITIC_KALMAN_LAMBDA
-
-    h = agent.hyperparameters
-    if not (h["step_size_per_tiling"] or h["td_scale_rate"] > 0.0 or h["clip_aware"]
-            or agent.critic_kind >= CRITIC_KALMAN_LAMBDA):
-        return None
-    bound = 1.0 / h["action_scale"]  # env action = clip(action_scale a', -1, 1)
-    return np.array([-bound, bound, h["td_scale_rate"], 1.0 if h["clip_aware"] else 0.0,
-                     float(h.get("process_noise", 0.0))])

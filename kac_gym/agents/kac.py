@@ -6,10 +6,9 @@ import math
 
 import numpy as np
 
-from kac_gym.agents.agent_step import CRITIC_DIAGONAL_KALMAN, CRITIC_KALMAN
 from kac_gym.agents.base_agent import BaseAgent, _check_choice, _check_float, register_agent_class
 from kac_gym.agents.generic_preset import FULL_P_MAX_CELLS
-from kac_gym.agents.generic_step import CRITIC_DIAGONAL_KALMAN_LAMBDA, CRITIC_KALMAN_LAMBDA
+from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.limits import check_full_covariance_cells
 from kac_gym.agents.params_doc import document_common_params
 
@@ -41,7 +40,7 @@ class KACAgent(BaseAgent):
         ``FULL_P_MAX_CELLS`` critic cells, diagonal above
     :param lam: beyond the paper, KAC(lambda): the trace decay of the traced
         observation row (:mod:`kac_gym.agents.kalman_lambda_critic`); 0 (the
-        paper's presets) is the paper's critic. lam > 0 runs in ``learn()`` only
+        paper's presets) is the paper's critic
     :param process_noise: KAC(lambda)'s q (P += q I per step); 0: none
     {common_params}
 
@@ -78,10 +77,10 @@ class KACAgent(BaseAgent):
         return cov == "full" or (cov == "auto" and self.critic_cmac.num_cells <= FULL_P_MAX_CELLS)
 
     @property
-    def critic_kind(self) -> int:
+    def critic_kind(self) -> CriticKind:
         if self.hyperparameters["lam"] > 0.0:
-            return CRITIC_KALMAN_LAMBDA if self.full_covariance else CRITIC_DIAGONAL_KALMAN_LAMBDA
-        return CRITIC_KALMAN if self.full_covariance else CRITIC_DIAGONAL_KALMAN
+            return CriticKind.KALMAN_LAMBDA if self.full_covariance else CriticKind.DIAGONAL_KALMAN_LAMBDA
+        return CriticKind.KALMAN if self.full_covariance else CriticKind.DIAGONAL_KALMAN
 
     def _init_parameters(self) -> None:
         super()._init_parameters()
@@ -90,6 +89,6 @@ class KACAgent(BaseAgent):
             check_full_covariance_cells(N)
             self.P = beta * np.eye(N)  # P0 = beta I
         else:
-            self.z = np.full(N, beta)  # diag(P0)
+            self.p_diag = np.full(N, beta)  # diag(P0)
         if self.hyperparameters["lam"] > 0.0:
             self.trace = np.zeros(N)  # KAC(lambda): the trace of dphi

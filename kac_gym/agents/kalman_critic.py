@@ -36,8 +36,13 @@ kernel multiplies by ``delta / S`` and ``1 / sqrt(S)`` (two divisions per step
 instead of 2N), so it agrees with the dense reference to rounding, not bit for bit.
 
 ``diagonal_kalman_td_update`` is an approximation beyond the paper: it keeps
-only the diagonal of P (as approximate KFQL does, ignoring the dependence
-between basis functions), so a step costs O(C^2) instead of O(N^2).
+only the diagonal of P (``p_diag``, as approximate KFQL does, ignoring the
+dependence between basis functions), so a step costs O(C^2) instead of O(N^2).
+
+The two updates of (7)-(9) given the product ``P h`` of an observation row
+``h`` are shared with KAC(lambda) (:mod:`kac_gym.agents.kalman_lambda_critic`,
+``h`` its trace): :func:`symmetric_kalman_update` (full P) and
+:func:`diagonal_kalman_entry` (one entry of a diagonal P).
 """
 
 from __future__ import annotations
@@ -51,11 +56,57 @@ from kac_gym.agents.td_error import td_error, td_error_reference
 from kac_gym.jit import kernel
 
 __all__ = [
+    "diagonal_kalman_entry",
     "diagonal_kalman_td_update",
     "diagonal_kalman_td_update_reference",
     "kalman_td_update",
     "kalman_td_update_reference",
+    "symmetric_kalman_update",
+    "symmetric_kalman_update_reference",
 ]
+
+
+@kernel
+def symmetric_kalman_update(v, P, Ph, quad, delta, q, gain):
+    """(7)-(9) given ``Ph = P h`` and ``quad = h' P h`` of an observation row h, in place on ``v`` and ``P``.
+
+        S = 1 + quad,   v = v + Ph delta / S,   P = P - k k' + q I,   k = Ph / sqrt(S)
+
+    (R = 1; q: process noise, 0 for KAC). The same k on both sides keeps P
+    bit-for-bit symmetric. Multiplies by ``delta / S`` and ``1 / sqrt(S)``
+    (two divisions per step instead of 2N). ``P`` may be float64[N, L] with
+    zero columns N..L-1 (padded rows, see :func:`kalman_td_update`), ``Ph``
+    and ``gain`` (scratch) then have length >= L.
+    """
+    N = v.shape[0]
+    L = P.shape[1]
+    denom = 1.0 + quad
+    # (7)-(8) v = v + K delta, K = P h / S: v += Ph (delta / S)
+    step = delta / denom
+    for i in range(N):
+        v[i] += Ph[i] * step
+    # (9) P = P - (P h)(P h)' / S = P - k k'
+    scale = 1.0 / math.sqrt(denom)
+    for i in range(L):
+        gain[i] = Ph[i] * scale
+    for i in range(N):
+        gi = gain[i]
+        for j in range(L):
+            P[i, j] -= gi * gain[j]
+    if q != 0.0:
+        for i in range(N):
+            P[i, i] += q
+
+
+@kernel
+def diagonal_kalman_entry(v, p_diag, i, h, step, inv):
+    """(7)-(9) on entry i of a diagonal P: ``v_i += p_i h_i delta / S``, ``p_i -= (p_i h_i)^2 / S``.
+
+    ``step = delta / S`` and ``inv = 1 / S``, computed once per update by the caller.
+    """
+    ph = p_diag[i] * h
+    v[i] += ph * step
+    p_diag[i] -= ph * ph * inv
 
 
 @kernel
@@ -72,32 +123,16 @@ def kalman_td_update(v, P, idx, idx_next, reward, gamma, terminal, work):
     Every entry of the N x N block, of v and delta is computed by the same
     operations either way, so the padded and unpadded updates agree bit for bit.
     """
-    N = v.shape[0]
     L = P.shape[1]
     # (4) delta = r + gamma V(s') - V(s), V(s') = 0 at a terminal
     delta = td_error(v, idx, idx_next, reward, gamma, terminal)
 
     Pd = work[:L]
-    gain = work[L:2 * L]
     # Pd = P dphi, dphi = phi(s) - gamma phi(s'): sum of rows of P (P symmetric)
     dphi_rows(P, idx, idx_next, gamma, terminal, Pd)
-    # S = 1 + dphi' P dphi
-    quad = dphi_dot(Pd, idx, idx_next, gamma, terminal)
-    denom = 1.0 + quad
-
-    # (7)-(8) v = v + K delta, K = P dphi / S: v += Pd (delta / S)
-    step = delta / denom
-    for i in range(N):
-        v[i] += Pd[i] * step
-    # (9) P = P - (P dphi)(P dphi)' / S = P - k k', k = P dphi / sqrt(S)
-    # (the same k on both sides keeps P exactly symmetric)
-    scale = 1.0 / math.sqrt(denom)
-    for i in range(L):
-        gain[i] = Pd[i] * scale
-    for i in range(N):
-        gi = gain[i]
-        for j in range(L):
-            P[i, j] -= gi * gain[j]
+    # S = 1 + dphi' P dphi; (7)-(9)
+    symmetric_kalman_update(v, P, Pd, dphi_dot(Pd, idx, idx_next, gamma, terminal), delta, 0.0,
+                            work[L:2 * L])
     return delta
 
 
@@ -131,10 +166,10 @@ def _dphi_at(cell, idx, idx_next, gamma, use_next):
 
 
 @kernel
-def diagonal_kalman_td_update(v, p, idx, idx_next, reward, gamma, terminal):
-    """KAC critic step with a diagonal covariance ``P = diag(p)`` (beyond the paper).
+def diagonal_kalman_td_update(v, p_diag, idx, idx_next, reward, gamma, terminal):
+    """KAC critic step with a diagonal covariance ``P = diag(p_diag)`` (beyond the paper).
 
-    Touches only the <= 2C active entries of ``v`` and ``p`` (float64[N]);
+    Touches only the <= 2C active entries of ``v`` and ``p_diag`` (float64[N]);
     O(C^2), no allocation. Returns the TD error delta before the update.
     """
     C = idx.shape[0]
@@ -149,15 +184,14 @@ def diagonal_kalman_td_update(v, p, idx, idx_next, reward, gamma, terminal):
         if _is_first_occurrence(idx, idx_next, use_next, t):
             cell = idx[t] if t < C else idx_next[t - C]
             d = _dphi_at(cell, idx, idx_next, gamma, use_next)
-            denom += p[cell] * d * d
+            denom += p_diag[cell] * d * d
     # v_i += p_i dphi_i delta / S ;  p_i -= (p_i dphi_i)^2 / S
+    step = delta / denom
+    inv = 1.0 / denom
     for t in range(entries):
         if _is_first_occurrence(idx, idx_next, use_next, t):
             cell = idx[t] if t < C else idx_next[t - C]
-            d = _dphi_at(cell, idx, idx_next, gamma, use_next)
-            pd = p[cell] * d
-            v[cell] += pd * delta / denom
-            p[cell] -= pd * pd / denom
+            diagonal_kalman_entry(v, p_diag, cell, _dphi_at(cell, idx, idx_next, gamma, use_next), step, inv)
     return delta
 
 
@@ -165,7 +199,7 @@ def diagonal_kalman_td_update(v, p, idx, idx_next, reward, gamma, terminal):
 # readable references (dense NumPy)
 
 
-def _dense_dphi(N, idx, idx_next, gamma, terminal) -> np.ndarray:
+def dense_dphi(N, idx, idx_next, gamma, terminal) -> np.ndarray:
     """dphi = phi(s) - gamma phi(s') as a dense vector (phi(s') = 0 at a terminal)."""
     dphi = np.zeros(N)
     np.add.at(dphi, idx, 1.0)
@@ -177,21 +211,27 @@ def _dense_dphi(N, idx, idx_next, gamma, terminal) -> np.ndarray:
 def kalman_td_update_reference(v, P, idx, idx_next, reward, gamma, terminal, work) -> float:
     """Dense twin of ``kalman_td_update`` (``work`` is unused; padding columns are left alone)."""
     delta = td_error_reference(v, idx, idx_next, reward, gamma, terminal)
-    dphi = _dense_dphi(v.shape[0], idx, idx_next, gamma, terminal)
+    dphi = dense_dphi(v.shape[0], idx, idx_next, gamma, terminal)
     P = P[:, : v.shape[0]]
-    Pd = P @ dphi
-    S = 1.0 + dphi @ Pd
-    K = Pd / S
-    v += K * delta
-    P -= np.outer(Pd, Pd) / S
+    symmetric_kalman_update_reference(v, P, P @ dphi, dphi @ P @ dphi, delta, 0.0)
     return delta
 
 
-def diagonal_kalman_td_update_reference(v, p, idx, idx_next, reward, gamma, terminal) -> float:
+def symmetric_kalman_update_reference(v, P, Ph, quad, delta, q, gain=None) -> None:
+    """Dense twin of ``symmetric_kalman_update`` (on the N x N block; ``gain`` unused)."""
+    N = v.shape[0]
+    Ph = Ph[:N]
+    S = 1.0 + quad
+    v += Ph * delta / S
+    P[:, :N] -= np.outer(Ph, Ph) / S
+    P[:, :N] += q * np.eye(N)
+
+
+def diagonal_kalman_td_update_reference(v, p_diag, idx, idx_next, reward, gamma, terminal) -> float:
     """Dense twin of ``diagonal_kalman_td_update``."""
     delta = td_error_reference(v, idx, idx_next, reward, gamma, terminal)
-    dphi = _dense_dphi(v.shape[0], idx, idx_next, gamma, terminal)
-    S = 1.0 + np.sum(p * dphi**2)
-    v += p * dphi * delta / S
-    p -= (p * dphi) ** 2 / S
+    dphi = dense_dphi(v.shape[0], idx, idx_next, gamma, terminal)
+    S = 1.0 + np.sum(p_diag * dphi**2)
+    v += p_diag * dphi * delta / S
+    p_diag -= (p_diag * dphi) ** 2 / S
     return delta

@@ -21,20 +21,24 @@ collapsing to 0 (a step size that never vanishes).
 
 Two kernels: ``kalman_lambda_td_update`` (full N x N covariance, O(N^2) per
 step, the trace is dense) and ``diagonal_kalman_lambda_td_update`` (only
-diag(P) = ``p``, O(N) per step, as the diagonal KAC). Both work in place and
-never allocate; each has a readable dense NumPy twin ``*_reference``.
+diag(P) = ``p_diag``, O(m) per step for the m nonzero entries of the trace,
+kept in a support list). The update given
+``P e`` is KAC's (:func:`~kac_gym.agents.kalman_critic.symmetric_kalman_update`,
+:func:`~kac_gym.agents.kalman_critic.diagonal_kalman_entry`), the trace the
+dphi trace of :mod:`kac_gym.agents.traces`. Both work in place and never
+allocate; each has a readable dense NumPy twin ``*_reference``.
 """
 
 from __future__ import annotations
 
-import math
-
-import numba
 import numpy as np
 
-from kac_gym.agents.kalman_critic import _dense_dphi
-from kac_gym.agents.td_critic import TRACE_FLOOR
+from kac_gym.agents.kalman_critic import (diagonal_kalman_entry, symmetric_kalman_update,
+                                          symmetric_kalman_update_reference)
 from kac_gym.agents.td_error import td_error, td_error_reference
+from kac_gym.agents.traces import (dphi_trace_step, dphi_trace_step_reference, sparse_dphi_trace_step,
+                                   sparse_dphi_trace_step_reference)
+from kac_gym.jit import kernel
 
 __all__ = [
     "diagonal_kalman_lambda_td_update",
@@ -44,82 +48,62 @@ __all__ = [
 ]
 
 
-@numba.njit(cache=True, inline="always")
-def dphi_trace_step(e, idx, idx_next, gamma, lam, terminal):
-    """e = gamma lambda e + dphi, dphi = phi(s) - gamma phi(s') (phi(s') = 0 at a terminal)."""
-    decay = gamma * lam
-    for i in range(e.shape[0]):
-        x = e[i] * decay
-        e[i] = x if abs(x) >= TRACE_FLOOR else 0.0
-    for k in range(idx.shape[0]):
-        e[idx[k]] += 1.0
-    if not terminal:
-        for k in range(idx_next.shape[0]):
-            e[idx_next[k]] -= gamma
-
-
-@numba.njit(cache=True, inline="always")
-def kalman_lambda_td_update(v, P, e, idx, idx_next, reward, gamma, lam, q, terminal, work):
-    """One KAC(lambda) step with a full covariance, in place on ``v``, ``P`` (N x N) and ``e``.
+@kernel
+def kalman_lambda_td_update(v, P, trace, idx, idx_next, reward, gamma, lam, q, terminal, work):
+    """One KAC(lambda) step with a full covariance, in place on ``v``, ``P`` (N x L, L >= N) and ``trace``.
 
     idx / idx_next: int64[C] active cells of s and s'; terminal: V(s') = 0;
-    work: float64 scratch of length >= N. Returns delta (before the update).
+    work: float64 scratch of length >= 2L. Returns delta (before the update).
     """
     N = v.shape[0]
+    L = P.shape[1]
     delta = td_error(v, idx, idx_next, reward, gamma, terminal)
-    dphi_trace_step(e, idx, idx_next, gamma, lam, terminal)
-    Pe = work[:N]
+    dphi_trace_step(trace, idx, idx_next, gamma, lam, terminal)
+    Pe = work[:L]
     # Pe = P e over the nonzero entries of e (P symmetric: rows of P)
-    for i in range(N):
+    for i in range(L):
         Pe[i] = 0.0
     for j in range(N):
-        ej = e[j]
+        ej = trace[j]
         if ej != 0.0:
-            for i in range(N):
+            for i in range(L):
                 Pe[i] += P[j, i] * ej
     quad = 0.0
     for i in range(N):
-        quad += e[i] * Pe[i]
-    denom = 1.0 + quad
-    step = delta / denom
-    for i in range(N):
-        v[i] += Pe[i] * step
-    # P = P - k k' + q I, k = P e / sqrt(S) (the same k on both sides keeps P symmetric)
-    scale = 1.0 / math.sqrt(denom)
-    for i in range(N):
-        Pe[i] *= scale
-    for i in range(N):
-        gi = Pe[i]
-        if gi != 0.0:
-            for j in range(N):
-                P[i, j] -= gi * Pe[j]
-        P[i, i] += q
+        quad += trace[i] * Pe[i]
+    symmetric_kalman_update(v, P, Pe, quad, delta, q, work[L:2 * L])
     return delta
 
 
-@numba.njit(cache=True, inline="always")
-def diagonal_kalman_lambda_td_update(v, p, e, idx, idx_next, reward, gamma, lam, q, terminal):
-    """One KAC(lambda) step with a diagonal covariance ``diag(p)``, in place; O(N).
+@kernel
+def diagonal_kalman_lambda_td_update(v, p_diag, trace, support, idx, idx_next, reward, gamma, lam, q,
+                                     terminal):
+    """One KAC(lambda) step with a diagonal covariance ``diag(p_diag)``, in place.
 
-    Returns delta (before the update).
+    ``support`` lists the nonzero entries of the trace (int64[N + 1], see
+    :mod:`kac_gym.agents.traces`; updated): the step costs O(m) for m of
+    them, plus O(N) when ``q > 0``. The sums run over the entries in
+    ascending order, so the result is that of the dense loops over all N
+    bit for bit. Returns delta (before the update).
     """
-    N = v.shape[0]
     delta = td_error(v, idx, idx_next, reward, gamma, terminal)
-    dphi_trace_step(e, idx, idx_next, gamma, lam, terminal)
+    sparse_dphi_trace_step(trace, support, idx, idx_next, gamma, lam, terminal)
+    m = support[0]
     denom = 1.0
-    for i in range(N):
-        ei = e[i]
+    for t in range(1, m + 1):
+        ei = trace[support[t]]
         if ei != 0.0:
-            denom += p[i] * ei * ei
+            denom += p_diag[support[t]] * ei * ei
     step = delta / denom
     inv = 1.0 / denom
-    for i in range(N):
-        ei = e[i]
+    for t in range(1, m + 1):
+        i = support[t]
+        ei = trace[i]
         if ei != 0.0:
-            pe = p[i] * ei
-            v[i] += pe * step
-            p[i] -= pe * pe * inv
-        p[i] += q
+            diagonal_kalman_entry(v, p_diag, i, ei, step, inv)
+    if q != 0.0:
+        for i in range(v.shape[0]):
+            p_diag[i] += q
     return delta
 
 
@@ -127,32 +111,24 @@ def diagonal_kalman_lambda_td_update(v, p, e, idx, idx_next, reward, gamma, lam,
 # readable references (dense NumPy)
 
 
-def dphi_trace_step_reference(e, idx, idx_next, gamma, lam, terminal) -> None:
-    e *= gamma * lam
-    e[np.abs(e) < TRACE_FLOOR] = 0.0
-    e += _dense_dphi(e.shape[0], idx, idx_next, gamma, terminal)
-
-
-def kalman_lambda_td_update_reference(v, P, e, idx, idx_next, reward, gamma, lam, q, terminal,
+def kalman_lambda_td_update_reference(v, P, trace, idx, idx_next, reward, gamma, lam, q, terminal,
                                       work=None) -> float:
     """Dense twin of ``kalman_lambda_td_update``."""
     delta = td_error_reference(v, idx, idx_next, reward, gamma, terminal)
-    dphi_trace_step_reference(e, idx, idx_next, gamma, lam, terminal)
-    Pe = P @ e
-    S = 1.0 + e @ Pe
-    v += Pe * delta / S
-    P -= np.outer(Pe, Pe) / S
-    P += q * np.eye(P.shape[0])
+    dphi_trace_step_reference(trace, idx, idx_next, gamma, lam, terminal)
+    N = v.shape[0]
+    Pe = P[:, :N] @ trace
+    symmetric_kalman_update_reference(v, P, Pe, trace @ Pe, delta, q)
     return delta
 
 
-def diagonal_kalman_lambda_td_update_reference(v, p, e, idx, idx_next, reward, gamma, lam, q,
+def diagonal_kalman_lambda_td_update_reference(v, p_diag, trace, support, idx, idx_next, reward, gamma, lam, q,
                                                terminal) -> float:
-    """Dense twin of ``diagonal_kalman_lambda_td_update``."""
+    """Dense twin of ``diagonal_kalman_lambda_td_update`` (the support as its trace step's twin keeps it)."""
     delta = td_error_reference(v, idx, idx_next, reward, gamma, terminal)
-    dphi_trace_step_reference(e, idx, idx_next, gamma, lam, terminal)
-    S = 1.0 + np.sum(p * e**2)
-    v += p * e * delta / S
-    p -= (p * e) ** 2 / S
-    p += q
+    sparse_dphi_trace_step_reference(trace, support, idx, idx_next, gamma, lam, terminal)
+    S = 1.0 + np.sum(p_diag * trace**2)
+    v += p_diag * trace * delta / S
+    p_diag -= (p_diag * trace) ** 2 / S
+    p_diag += q
     return delta

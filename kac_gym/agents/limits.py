@@ -70,19 +70,6 @@ def unhashed_cells(C: int, M: int, n: int) -> int:
     return cells
 
 
-def check_cmac_sizes(C, M, N, n: int) -> tuple[int, int, int]:
-    """Validate a CMAC's tilings C, partitions M, cells N and input count n; return (C, M, N).
-
-    ``N=None`` means no hashing (``N = C (M+1)^n``). Raises ``ValueError``
-    naming the cap of the first value out of range.
-    """
-    C = check_int("n_tilings (C)", C, maximum=MAX_TILINGS)
-    M = check_int("n_partitions (M)", M, maximum=MAX_PARTITIONS)
-    check_int("observation dimensions (n)", n, maximum=MAX_OBS_DIM)
-    N = unhashed_cells(C, M, n) if N is None else check_int("cells (N)", N, maximum=MAX_CELLS)
-    return C, M, N
-
-
 def check_full_covariance_cells(N: int) -> int:
     """A full N x N covariance needs ``N <= MAX_FULL_COVARIANCE_CELLS`` (512 MiB of float64)."""
     if N > MAX_FULL_COVARIANCE_CELLS:

@@ -19,16 +19,16 @@ Cost O(N) per step (the trace is dense), no allocation.
 
 from __future__ import annotations
 
-from kac_gym.agents.kalman_lambda_critic import dphi_trace_step, dphi_trace_step_reference
 from kac_gym.agents.td_error import td_error, td_error_reference
+from kac_gym.agents.traces import dphi_trace_step, dphi_trace_step_reference
 from kac_gym.jit import kernel
 
 __all__ = ["residual_td_lambda_update", "residual_td_lambda_update_reference"]
 
 
 @kernel
-def residual_td_lambda_update(v, e, idx, idx_next, reward, gamma, lam, beta_c, terminal):
-    """One residual-gradient TD(lambda) step, in place on ``v`` and the trace ``e`` (float64[N]).
+def residual_td_lambda_update(v, trace, idx, idx_next, reward, gamma, lam, critic_lr, terminal):
+    """One residual-gradient TD(lambda) step, in place on ``v`` and ``trace`` (float64[N]).
 
     idx / idx_next: int64[C] active cells of s and s'; terminal: V(s') = 0.
     Returns the TD error delta (computed before the weight update).
@@ -36,18 +36,18 @@ def residual_td_lambda_update(v, e, idx, idx_next, reward, gamma, lam, beta_c, t
     # (4) delta = r + gamma V(s') - V(s), V(s') = 0 at a terminal
     delta = td_error(v, idx, idx_next, reward, gamma, terminal)
     # e = gamma lambda e + dphi
-    dphi_trace_step(e, idx, idx_next, gamma, lam, terminal)
+    dphi_trace_step(trace, idx, idx_next, gamma, lam, terminal)
     # v = v + critic_lr delta e
-    step = beta_c * delta
+    step = critic_lr * delta
     for i in range(v.shape[0]):
-        v[i] += step * e[i]
+        v[i] += step * trace[i]
     return delta
 
 
-def residual_td_lambda_update_reference(v, e, idx, idx_next, reward, gamma, lam, beta_c,
+def residual_td_lambda_update_reference(v, trace, idx, idx_next, reward, gamma, lam, critic_lr,
                                         terminal) -> float:
     """Dense twin of ``residual_td_lambda_update``."""
     delta = td_error_reference(v, idx, idx_next, reward, gamma, terminal)
-    dphi_trace_step_reference(e, idx, idx_next, gamma, lam, terminal)
-    v += beta_c * delta * e
+    dphi_trace_step_reference(trace, idx, idx_next, gamma, lam, terminal)
+    v += critic_lr * delta * trace
     return delta

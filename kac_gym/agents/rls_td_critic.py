@@ -8,7 +8,7 @@ symbol     meaning                                         code
 =========  ==============================================  ==========
 v          critic weights                                  ``v``
 P          inverse-correlation matrix, ``P0 = beta I``     ``P``
-z          eligibility trace (reset to 0 each trial)       ``z``
+z          eligibility trace (reset to 0 each trial)       ``trace``
 dphi       ``phi(s) - gamma phi(s')`` (phi(s') = 0 at a    sparse
            failure / goal terminal)
 delta      TD error                                        returned
@@ -36,18 +36,17 @@ import numpy as np
 
 from kac_gym.agents.sparse_dphi import dphi_rows
 from kac_gym.agents.td_error import td_error, td_error_reference
+from kac_gym.agents.traces import phi_trace_step, phi_trace_step_reference
 from kac_gym.jit import kernel
-
-from kac_gym.agents.td_critic import TRACE_FLOOR, _decay
 
 __all__ = ["rls_td_update", "rls_td_update_reference"]
 
 
 @kernel
-def rls_td_update(v, P, z, idx, idx_next, reward, gamma, lam, terminal, work):
-    """One RLS-TD(lambda) step, in place on ``v``, ``P`` and the trace ``z``.
+def rls_td_update(v, P, trace, idx, idx_next, reward, gamma, lam, terminal, work):
+    """One RLS-TD(lambda) step, in place on ``v``, ``P`` and the eligibility trace z (``trace``).
 
-    v, z: float64[N]; P: float64[N, N]; idx / idx_next: int64[C] active cells
+    v, trace: float64[N]; P: float64[N, N]; idx / idx_next: int64[C] active cells
     of s and s'; terminal: V(s') = 0 and phi(s') = 0; work: float64 scratch of
     length >= 2N. Returns the TD error delta computed before the update.
 
@@ -59,11 +58,7 @@ def rls_td_update(v, P, z, idx, idx_next, reward, gamma, lam, terminal, work):
     L = P.shape[1]
     mu = 1.0
     # z = gamma lambda z + phi(s)
-    decay = gamma * lam
-    for i in range(N):
-        z[i] = _decay(z[i], decay)  # flushed to 0 below TRACE_FLOOR (no subnormals)
-    for k in range(idx.shape[0]):
-        z[idx[k]] += 1.0
+    phi_trace_step(trace, idx, gamma, lam)
     # (4) delta = r + gamma V(s') - V(s), V(s') = 0 at a terminal
     delta = td_error(v, idx, idx_next, reward, gamma, terminal)
 
@@ -78,7 +73,7 @@ def rls_td_update(v, P, z, idx, idx_next, reward, gamma, lam, terminal, work):
         a2 = 0.0
         a3 = 0.0
         for j in range(N):
-            zj = z[j]
+            zj = trace[j]
             a0 += P[i, j] * zj
             a1 += P[i + 1, j] * zj
             a2 += P[i + 2, j] * zj
@@ -91,7 +86,7 @@ def rls_td_update(v, P, z, idx, idx_next, reward, gamma, lam, terminal, work):
     while i < N:
         acc = 0.0
         for j in range(N):
-            acc += P[i, j] * z[j]
+            acc += P[i, j] * trace[j]
         Pz[i] = acc
         i += 1
     # dP = dphi' P: sum of rows of P
@@ -99,7 +94,7 @@ def rls_td_update(v, P, z, idx, idx_next, reward, gamma, lam, terminal, work):
     # K = P z / (mu + dphi' P z)
     denom = mu
     for j in range(N):
-        denom += dP[j] * z[j]
+        denom += dP[j] * trace[j]
     inv = 1.0 / denom
     for i in range(N):
         Pz[i] *= inv  # Pz now holds K
@@ -114,7 +109,7 @@ def rls_td_update(v, P, z, idx, idx_next, reward, gamma, lam, terminal, work):
     return delta
 
 
-def rls_td_update_reference(v, P, z, idx, idx_next, reward, gamma, lam, terminal, work) -> float:
+def rls_td_update_reference(v, P, trace, idx, idx_next, reward, gamma, lam, terminal, work) -> float:
     """Dense twin of ``rls_td_update`` (``work`` is unused; padding columns are left alone)."""
     N = v.shape[0]
     P = P[:, :N]
@@ -124,12 +119,10 @@ def rls_td_update_reference(v, P, z, idx, idx_next, reward, gamma, lam, terminal
     phi_next = np.zeros(N)
     if not terminal:
         np.add.at(phi_next, idx_next, 1.0)
-    z *= gamma * lam
-    z[np.abs(z) < TRACE_FLOOR] = 0.0
-    z += phi
+    phi_trace_step_reference(trace, idx, gamma, lam)
     delta = td_error_reference(v, idx, idx_next, reward, gamma, terminal)
     dphi = phi - gamma * phi_next
-    K = P @ z / (mu + dphi @ P @ z)
+    K = P @ trace / (mu + dphi @ P @ trace)
     v += K * delta
     P[:] = (P - np.outer(K, dphi @ P)) / mu
     return delta

@@ -37,7 +37,9 @@ import numpy as np
 from kac_gym.agents.limits import MAX_ARRAY_BYTES
 from kac_gym.atomic_write import atomic_open
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+#: the versions load() reads (1: the critic arrays were ``z`` / ``trace``, see ``BaseAgent.load``)
+READABLE_VERSIONS = (1, 2)
 _DATA = "data.json"
 _ARRAYS = "arrays/"
 
@@ -200,10 +202,10 @@ class AgentZip:
             data = json.loads(raw.decode("utf-8"))
         except (ValueError, RecursionError) as exc:  # JSONDecodeError, UnicodeDecodeError
             raise self.error(_DATA, f"is not valid UTF-8 JSON: {exc}") from None
-        if not isinstance(data, dict) or data.get("format_version") != FORMAT_VERSION:
-            found = data.get("format_version") if isinstance(data, dict) else None
+        found = data.get("format_version") if isinstance(data, dict) else None
+        if isinstance(found, bool) or found not in READABLE_VERSIONS:
             raise self.error(_DATA, f"has format version {found!r}; this kac_gym reads "
-                                    f"version {FORMAT_VERSION}")
+                                    f"versions {list(READABLE_VERSIONS)}")
         return data
 
     def _npy_header(self, fh, member: str):

@@ -256,7 +256,7 @@ class _StderrHandler(logging.StreamHandler):
         pass
 
 
-def _setup_logging(quiet: bool) -> None:
+def _setup_logging() -> None:
     """Log lines to stderr, prefixed with the program name."""
     logger = logging.getLogger("kac_bench")
     if not logger.handlers:
@@ -275,7 +275,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if getattr(args, "workers", 0) is None:
         args.workers = _default_workers()
-    _setup_logging(args.quiet)
+    _setup_logging()
     try:
         with contextlib.ExitStack() as args.cleanup:  # holds the --out lock until the end
             args.handler(args)

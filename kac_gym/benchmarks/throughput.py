@@ -2,6 +2,10 @@
 
 Paths, all on KACCartPole-v0 in this process, one after the other:
 - ``compiled``: ``agent.learn_trials(total_timesteps=N)``, the fused numba loop;
+- ``compiled-acrobot``: the same loop for ``kac-lambda-diagonal``, KAC(lambda)
+  with a diagonal P and the generic preset's tile coder and options
+  (``TILE_CODED_KAC``) on KACAcrobot-v0, trials of 300 steps (with ``kac``
+  in ``--algos``);
 - ``gymnasium``: ``agent.learn(N)`` on ``gymnasium.make("KACCartPole-v0")``;
 - ``sb3``: SB3 SAC and PPO ``learn(N)`` with one torch thread (hyperparameters
   of the [cartpole.*] tables of the SB3 hyperparameter file);
@@ -29,6 +33,11 @@ COLUMNS = ["algo", "path", "steps", "repeats", "wall_s", "steps_per_s", "median_
            "vs_fastest", "vs_sb3", "vs_numpy"]
 CARTPOLE_ID = "KACCartPole-v0"
 WARMUP_STEPS = 2_000
+#: KAC(lambda) with a diagonal P on the generic preset's hashed tile coder (8 tilings x 4096 cells)
+#: and its options (step size per tiling, TD-error scale, clipping-aware actor, gamma 0.99)
+TILE_CODED_KAC = {"hashing": "hash", "tilings": "asymmetric", "n_tilings": 8, "n_partitions": 8,
+                  "actor_cells": 4096, "critic_cells": 4096, "lam": 0.9, "covariance": "diagonal",
+                  "gamma": 0.99, "step_size_per_tiling": True, "td_scale_rate": 1e-3, "clip_aware": True}
 
 
 def _timed_repeats(prepare, steps: int, warmup: int, repeat: int) -> list[float]:
@@ -54,6 +63,18 @@ def time_compiled(algo: str, steps: int, repeat: int = 1) -> list[float]:
     def prepare(n):
         agent = make_agent(algo, CARTPOLE_ID, seed=0)
         return lambda: agent.learn_trials(max_trials=n, max_steps=12000, stop_on_success=False,
+                                          record_trajectory=False, total_timesteps=n)
+
+    return _timed_repeats(prepare, steps, WARMUP_STEPS, repeat)
+
+
+def time_compiled_tile_coded(steps: int, repeat: int = 1) -> list[float]:
+    """Seconds for ``steps`` acrobot steps of ``TILE_CODED_KAC`` in the compiled loop, ``repeat`` times."""
+    from kac_gym.agents import KACAgent
+
+    def prepare(n):
+        agent = KACAgent("KACAcrobot-v0", seed=0, **TILE_CODED_KAC)
+        return lambda: agent.learn_trials(max_trials=n, max_steps=300, stop_on_success=False,
                                           record_trajectory=False, total_timesteps=n)
 
     return _timed_repeats(prepare, steps, WARMUP_STEPS, repeat)
@@ -111,6 +132,8 @@ def run_throughput(args, algos: list[str], out) -> pd.DataFrame:
     import kac_gym  # noqa: F401  registers the env ids
 
     plan = [(a, "compiled", args.compiled_steps) for a in algos]
+    if "kac" in algos:
+        plan.append(("kac-lambda-diagonal", "compiled-acrobot", args.compiled_steps))
     plan += [(a, "gymnasium", args.gym_steps) for a in algos]
     hyperparams = {}
     if args.sb3_steps:
@@ -125,6 +148,8 @@ def run_throughput(args, algos: list[str], out) -> pd.DataFrame:
         log.info("throughput: %s on the %s path, %d steps", algo, path, steps)
         if path == "compiled":
             walls = time_compiled(algo, steps, args.repeat)
+        elif path == "compiled-acrobot":
+            walls = time_compiled_tile_coded(steps, args.repeat)
         elif path == "gymnasium":
             walls = time_gymnasium(algo, steps, args.repeat)
         elif path == "numpy":
@@ -134,7 +159,7 @@ def run_throughput(args, algos: list[str], out) -> pd.DataFrame:
         rows.append({"algo": algo, "path": path, "steps": steps, "walls": walls})
     table = throughput_table(rows)
     write_frame_atomic(out / "throughput.csv", table)
-    print(f"\nThroughput on KACCartPole-v0 (one thread each, best of {args.repeat})\n"
+    print(f"\nThroughput on KACCartPole-v0 (compiled-acrobot: KACAcrobot-v0; one thread each, best of {args.repeat})\n"
           + table.to_string(index=False, float_format=lambda v: f"{v:,.3g}") + "\n")
     log_written(out, [out / "throughput.csv"])
     return table

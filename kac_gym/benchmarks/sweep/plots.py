@@ -20,7 +20,6 @@ by their swept settings.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -189,7 +188,3 @@ def _heatmap(plt, out, summary, swept, algos, column, label) -> list[Path]:
     fig.suptitle(f"{out.name}: {label}")
     return save(fig, out, f"sweep_heatmap_{column}")
 
-
-def sweep_meta(out: Path) -> dict:
-    """The sweep entry of config.json (for tools)."""
-    return json.loads((Path(out) / "config.json").read_text())["commands"]["sweep"]
