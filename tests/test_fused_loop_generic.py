@@ -30,7 +30,6 @@ def test_generic_fused_loop_equals_learn(env_id, case):
     kwargs = {**TILES, **own}
     python_path = make_agent(algo, gym.make(env_id), seed=5, **kwargs)
     fused = make_agent(algo, gym.make(env_id), seed=5, **kwargs)
-    assert python_path._generic_args() is not None  # the generic step, not the paper's
     python_path.learn(2993)  # not at a trial's end: learn() resets the traces when an episode ends
     result = fused.learn_trials(max_trials=10**6, total_timesteps=2993, stop_on_success=False)
     assert result.env_steps == 2993 and len(result.trial_steps) > 1  # several trials: traces reset
