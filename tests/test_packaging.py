@@ -16,3 +16,28 @@ def test_tensorboard_extra_in_all():
     extras = PYPROJECT["project"]["optional-dependencies"]
     assert any(req.startswith("tensorboard") for req in extras["tensorboard"])
     assert "tensorboard" in extras["all"][0].split("[")[1].rstrip("]").split(",")
+
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_every_package_data_pattern_matches_a_file():
+    for package, patterns in PYPROJECT["tool"]["setuptools"]["package-data"].items():
+        base = ROOT / package.replace(".", "/")
+        for pattern in patterns:
+            assert list(base.glob(pattern)), f"package-data {package}: {pattern} matches no file"
+
+
+def test_declared_files_exist():
+    project = PYPROJECT["project"]
+    assert (ROOT / project["readme"]).is_file()
+    for name in project["license-files"]:
+        assert (ROOT / name).is_file(), name
+    for path in PYPROJECT["tool"]["pytest"]["ini_options"]["testpaths"]:
+        assert (ROOT / path).exists(), f"testpaths: {path} does not exist"
+
+
+def test_mit_license():
+    assert PYPROJECT["project"]["license"] == "MIT"
+    text = (ROOT / "LICENSE").read_text()
+    assert text.startswith("MIT License") and "WITHOUT WARRANTY OF ANY KIND" in text
