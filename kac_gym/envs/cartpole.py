@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from kac_gym.envs.cartpole_dynamics import FRICTION_MODES, cartpole_step, make_cartpole_params
+from kac_gym.envs.cartpole_dynamics import FRICTION_MODES, REWARD_MODES, cartpole_step, make_cartpole_params
 from kac_gym.envs.kernel_env import KernelEnv
 from kac_gym.envs.validation import CARTPOLE_CONSTANTS, check_positive_finite, reset_bounds, validate_constants
 
@@ -78,9 +78,27 @@ class KACCartPoleEnv(KernelEnv):
 
     ## Rewards
 
-    0 for every step that stays within bounds, -1 on the failure step
-    (Wang & Zhao eq. (20)); the return of an episode is -1 if it fails, 0 if it
-    is truncated.
+    ``reward="failure"`` (default, Wang & Zhao eq. (20)): 0 for every step
+    that stays within bounds, -1 on the failure step; the return of an
+    episode is -1 if it fails, 0 if it is truncated.
+
+    ``reward="survival"``: +1 for every step, the failure step included, as
+    Gymnasium's ``CartPole-v1``; the return is the episode's length, 12000
+    for an episode balanced to the time limit. Registered as
+    ``KACCartPoleSurvival-v0`` with ``reward_threshold=12000`` (every
+    evaluation episode balanced for the paper's 240 s: its success), the
+    value ``EvalCallback`` / ``StopTrainingOnRewardThreshold`` can take from
+    ``env.spec.reward_threshold``. ``KACCartPole-v0`` has no threshold, as
+    Gymnasium's spec holds one per registration and its return is 0 for a
+    success. The reward is part of the dynamics kernel, so the compiled
+    ``learn_trials`` loop learns from the same reward as ``learn``.
+
+    The agents' cart-pole presets were chosen with the failure reward, and
+    learn far worse from the survival reward (KAC: 2 of 20 seeds balance
+    within 1000 trials, against 18 of 20). Train on ``KACCartPole-v0`` and
+    evaluate on ``KACCartPoleSurvival-v0``, e.g. as ``EvalCallback``'s
+    ``eval_env`` with ``StopTrainingOnRewardThreshold(reward_threshold=
+    eval_env.spec.reward_threshold)``.
 
     ## Starting State
 
@@ -107,6 +125,7 @@ class KACCartPoleEnv(KernelEnv):
     | `theta_threshold_deg` | **float**     | `5.0`         | failure angle, degrees                                |
     | `x_threshold`         | **float**     | `2.4`         | failure cart position, metres                         |
     | `force_mag`           | **float**     | `10.0`        | force bound, newtons: ``F = force_mag * clip(a, -1, 1)`` (finite, > 0) |
+    | `reward`              | **str**       | `"failure"`   | `"failure"` (0 / -1, the paper's) or `"survival"` (+1 a step) |
     | `render_mode`         | **str, None** | `None`        | `"human"` or `"rgb_array"` (needs `kac-gym[render]`)  |
 
     ```python
@@ -157,9 +176,12 @@ class KACCartPoleEnv(KernelEnv):
         x_threshold: float = 2.4,
         force_mag: float = 10.0,
         render_mode: str | None = None,
+        reward: str = "failure",
     ):
         if friction not in FRICTION_MODES:
             raise ValueError(f"friction must be one of {sorted(FRICTION_MODES)}, got {friction!r}")
+        if not isinstance(reward, str) or reward not in REWARD_MODES:
+            raise ValueError(f"reward must be one of {sorted(REWARD_MODES)}, got {reward!r}")
         for name, value in (("theta_threshold_deg", theta_threshold_deg), ("x_threshold", x_threshold)):
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive finite number, got {value!r}")
@@ -167,6 +189,7 @@ class KACCartPoleEnv(KernelEnv):
         self._init_render(render_mode)
 
         self.friction = friction
+        self.reward = reward
         self.gravity = 9.8  # [m/s^2], downwards
         self.masscart = 1.0  # [kg]
         self.masspole = 0.1  # [kg]
@@ -204,6 +227,7 @@ class KACCartPoleEnv(KernelEnv):
             friction=self.friction,
             x_threshold=self.x_threshold,
             theta_threshold_radians=self.theta_threshold_radians,
+            reward=self.reward,
         )
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict[str, Any]]:

@@ -46,8 +46,11 @@ Sources of the equations:
 Conventions (all three modes): ``theta`` is the pole angle from upright
 (positive clockwise, pole leaning to +x), ``x`` the cart position, ``g =
 +9.8``; explicit Euler with step ``tau`` (positions use the old velocities).
-A step fails when ``|x| > x_threshold`` or ``|theta| > theta_threshold``;
-reward is 0 within bounds and -1 on a failure step (Wang & Zhao eq. (20)).
+A step fails when ``|x| > x_threshold`` or ``|theta| > theta_threshold``.
+The reward follows ``params[P_REWARD]``: ``REWARD_FAILURE`` (default) is 0
+within bounds and -1 on a failure step (Wang & Zhao eq. (20));
+``REWARD_SURVIVAL`` is +1 on every step, the failure step included
+(Gymnasium ``CartPole-v1``'s reward).
 
 The compiled kernel :func:`cartpole_step` and its readable twin
 :func:`cartpole_step_reference` read their constants from a float64
@@ -71,6 +74,13 @@ FRICTION_MODES = {
     "florian": FRICTION_FLORIAN,
 }
 
+# Reward modes (value of params[P_REWARD]).
+REWARD_FAILURE, REWARD_SURVIVAL = 0, 1
+REWARD_MODES = {
+    "failure": REWARD_FAILURE,
+    "survival": REWARD_SURVIVAL,
+}
+
 # Indices into the float64 params array.
 (
     P_GRAVITY,  # g [m/s^2]
@@ -84,8 +94,9 @@ FRICTION_MODES = {
     P_FRICTION,  # friction mode, one of FRICTION_*
     P_X_THRESHOLD,  # failure when |x| > this [m]
     P_THETA_THRESHOLD,  # failure when |theta| > this [rad]
-) = range(11)
-N_PARAMS = 11
+    P_REWARD,  # reward mode, one of REWARD_*
+) = range(12)
+N_PARAMS = 12
 
 
 def make_cartpole_params(
@@ -101,13 +112,17 @@ def make_cartpole_params(
     friction: str | int = "barto1983",
     x_threshold: float = 2.4,
     theta_threshold_radians: float = 5.0 * 2 * math.pi / 360,
+    reward: str = "failure",
 ) -> np.ndarray:
     """Return the float64[N_PARAMS] array that :func:`cartpole_step` reads.
 
     ``friction`` is a name of ``FRICTION_MODES`` or one of the ``FRICTION_*``
     integers. The defaults are the paper's (Wang & Zhao 2014, after Barto et
-    al. 1983), with the 5 degree angle threshold.
+    al. 1983), with the 5 degree angle threshold; ``reward`` is a name of
+    ``REWARD_MODES``.
     """
+    if reward not in REWARD_MODES:
+        raise ValueError(f"reward must be one of {sorted(REWARD_MODES)}, got {reward!r}")
     if isinstance(friction, str):
         if friction not in FRICTION_MODES:
             raise ValueError(f"friction must be one of {sorted(FRICTION_MODES)}, got {friction!r}")
@@ -128,6 +143,7 @@ def make_cartpole_params(
     params[P_FRICTION] = mode
     params[P_X_THRESHOLD] = x_threshold
     params[P_THETA_THRESHOLD] = theta_threshold_radians
+    params[P_REWARD] = REWARD_MODES[reward]
     return params
 
 
@@ -172,9 +188,10 @@ def cartpole_step(state, action, params):
 
         x += tau x_dot;  x_dot += tau x_acc;  theta += tau theta_dot;  theta_dot += tau theta_acc
 
-    Returns ``(reward, terminated)``: ``(-1.0, True)`` when the new state has
+    Returns ``(reward, terminated)``: terminated when the new state has
     ``|x| > x_threshold`` or ``|theta| > theta_threshold`` or x or theta is
-    NaN, else ``(0.0, False)`` (Wang & Zhao eq. (19)-(20)).
+    NaN (Wang & Zhao eq. (19)); with ``REWARD_FAILURE`` the reward is -1.0
+    then, else 0.0 (eq. (20)); with ``REWARD_SURVIVAL`` it is 1.0 always.
     """
     x = state[0]
     x_dot = state[1]
@@ -249,6 +266,8 @@ def cartpole_step(state, action, params):
     theta_threshold = params[P_THETA_THRESHOLD]
     # written as "not inside" so that a NaN state terminates too
     inside = -x_threshold <= x <= x_threshold and -theta_threshold <= theta <= theta_threshold
+    if params[P_REWARD] == REWARD_SURVIVAL:
+        return 1.0, not inside
     if not inside:
         return -1.0, True
     return 0.0, False
@@ -309,4 +328,6 @@ def cartpole_step_reference(state: np.ndarray, action: float, params: np.ndarray
     tau = params[P_TAU]
     state[:] = (x + tau * x_dot, x_dot + tau * x_acc, theta + tau * theta_dot, theta_dot + tau * theta_acc)
     terminated = not bool(abs(state[0]) <= params[P_X_THRESHOLD] and abs(state[2]) <= params[P_THETA_THRESHOLD])
+    if params[P_REWARD] == REWARD_SURVIVAL:
+        return 1.0, terminated
     return (-1.0 if terminated else 0.0), terminated
