@@ -47,6 +47,7 @@ from kac_gym.agents.params_doc import document_common_params
 from kac_gym.agents.presets import preset_for
 from kac_gym.agents.limits import (MAX_CELLS, MAX_OBS_DIM, MAX_PARTITIONS, MAX_STEPS, MAX_TILINGS,
                                   MAX_TIMESTEPS, MAX_TRIALS, check_int)
+from kac_gym.agents.sb3_signature import accept_policy_argument, check_load_options
 from kac_gym.agents.serialization import check_covariance, open_agent_zip, write_agent_zip
 from kac_gym.jit import ensure_compiled
 
@@ -161,6 +162,10 @@ class BaseAgent:
     _own_hyperparameters: tuple[str, ...] = ()
     #: episodes in ep_info_buffer, the window of rollout/ep_rew_mean and rollout/ep_len_mean (SB3's default)
     stats_window_size: int = 100
+
+    def __init_subclass__(cls, **kwargs) -> None:
+        super().__init_subclass__(**kwargs)
+        accept_policy_argument(cls)  # SB3's Agent("CMACPolicy", env) (kac_gym.agents.sb3_signature)
 
     def __init__(self, env, *, n_tilings: int | None = None, n_partitions: int | None = None,
                  actor_cells: int | None = None, critic_cells: int | None = None,
@@ -783,14 +788,20 @@ class BaseAgent:
         return write_agent_zip(path, data, self._arrays())
 
     @classmethod
-    def load(cls, path, env=None, verbose: int | None = None):
+    def load(cls, path, env=None, verbose: int | None = None, *, device="auto", custom_objects=None,
+             print_system_info: bool = False, force_reset: bool = True):
         """Load an agent saved by :meth:`save`; ``env`` (optional) is attached for further learning.
+
+        ``device``, ``custom_objects``, ``print_system_info`` and
+        ``force_reset`` are SB3's, accepted and ignored (no torch; no pickled
+        objects): :func:`kac_gym.agents.sb3_signature.check_load_options`.
 
         ``path`` is a path or a binary file object. A file that is not a
         valid agent file raises :class:`~kac_gym.agents.serialization.CorruptModelError`
         (a ``ValueError``) naming the member at fault; see
         :mod:`kac_gym.agents.serialization` for the checks and caps.
         """
+        check_load_options(device, custom_objects, print_system_info, force_reset)
         with open_agent_zip(path) as model:
             agent = _agent_from_data(cls, model)
             for key, current in agent._arrays().items():

@@ -42,7 +42,8 @@ COMMON_PARAMS = """\
 ENV_PARAM = """\
 :param env: the env to learn on: a Gymnasium env, an env id (made with ``gymnasium.make``) or an
     SB3 ``DummyVecEnv`` of one env; a 1-D Box observation space and a Box action space of
-    shape (1,)"""
+    shape (1,). SB3's form with the policy first, ``("CMACPolicy", env)``, is accepted too
+    (the one policy; :mod:`kac_gym.agents.sb3_signature`)"""
 
 
 def document_common_params(cls):
