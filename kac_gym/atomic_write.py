@@ -3,8 +3,10 @@
 A reader (or a crash) never sees a half-written file; on any failure the
 temporary file is removed and the old file, if any, is left as it was.
 Used by the agents' ``save`` and by every whole-file write of ``kac-bench``
-(summaries, config.json, trajectories: ``write_text_atomic`` / ``write_json_atomic`` /
-``write_frame_atomic``); the only place that renames a temporary file over a target.
+(summaries, config.json, trajectories, plots: ``write_bytes_atomic`` /
+``write_text_atomic`` / ``write_json_atomic`` / ``write_frame_atomic``, each
+with ``if_changed=True`` to leave a file that already holds the same bytes
+untouched); the only place that renames a temporary file over a target.
 
 File modes and links:
 
@@ -98,17 +100,43 @@ def atomic_open(path, mode: str = "w", **kwargs):
     _fsync_dir(target.parent)
 
 
-def write_text_atomic(path, text: str) -> None:
-    """Write ``text`` to ``path`` atomically."""
-    with atomic_open(path, "w", newline="") as f:
-        f.write(text)
+def holds_bytes(path, data: bytes) -> bool:
+    """Whether the file at ``path`` exists and holds exactly ``data``."""
+    try:
+        if os.path.getsize(path) != len(data):
+            return False
+        with open(path, "rb") as f:
+            return f.read() == data
+    except OSError:
+        return False
 
 
-def write_json_atomic(path, data: dict) -> None:
+def write_bytes_atomic(path, data: bytes, *, if_changed: bool = False) -> bool:
+    """Write ``data`` to ``path`` atomically; return whether the file was written.
+
+    With ``if_changed``, a file that already holds exactly ``data`` is left
+    alone (bytes and modification time), so rerunning a command that
+    produces the same output rewrites nothing.
+    """
+    if if_changed and holds_bytes(path, data):
+        return False
+    with atomic_open(path, "wb") as f:
+        f.write(data)
+    return True
+
+
+def write_text_atomic(path, text: str, *, if_changed: bool = False) -> bool:
+    """Write ``text`` (UTF-8) to ``path`` atomically; ``if_changed`` as :func:`write_bytes_atomic`."""
+    return write_bytes_atomic(path, text.encode("utf-8"), if_changed=if_changed)
+
+
+def write_json_atomic(path, data: dict, *, if_changed: bool = False) -> bool:
     """Write ``data`` as indented JSON to ``path`` atomically."""
-    write_text_atomic(path, json.dumps(data, indent=2, sort_keys=False) + "\n")
+    return write_text_atomic(path, json.dumps(data, indent=2, sort_keys=False) + "\n",
+                             if_changed=if_changed)
 
 
-def write_frame_atomic(path, frame) -> None:
+def write_frame_atomic(path, frame, *, if_changed: bool = False) -> bool:
     """Write a pandas DataFrame as CSV (no index) to ``path`` atomically."""
-    write_text_atomic(path, frame.to_csv(index=False, lineterminator="\n"))
+    return write_text_atomic(path, frame.to_csv(index=False, lineterminator="\n"),
+                             if_changed=if_changed)

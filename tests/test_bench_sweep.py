@@ -91,7 +91,7 @@ def test_resume_and_extension(tmp_path, capsys):
     capsys.readouterr()
     # the same file again: nothing runs
     _sweep(_file(tmp_path, GRID.replace("runs = 3", "runs = 2")), out, "--workers", 1)
-    assert "running 0 runs" in capsys.readouterr().err
+    assert "nothing to run" in capsys.readouterr().err
     # more runs and one more point: only the new runs run; equal to a fresh sweep
     bigger = GRID.replace('kac.beta = [0.04, 25.0]', 'kac.beta = [0.04, 25.0, 100.0]')
     _sweep(_file(tmp_path, bigger), out, "--workers", 1)

@@ -158,7 +158,10 @@ def run_table(protocol, args):
     except store.ConfigMismatch as exc:
         raise UsageError(str(exc)) from exc
     runtime = {"workers": args.workers, "backend": args.backend, "address": args.address}
-    store.record_config(out, table.command, table.protocol, runtime, with_sb3=table.with_sb3)
+    before = store.file_stamps(out)
+    resuming = store.has_config_entry(out, table.command)
+    if not resuming:  # a new table: its config.json entry comes before any of its results
+        store.record_config(out, table.command, table.protocol, runtime, with_sb3=table.with_sb3)
 
     jobs = execution.build_jobs(table.algos, table.runs, args.seed, table.protocol["agent_args"],
                                 table.protocol["env_args"])
@@ -177,24 +180,31 @@ def run_table(protocol, args):
     done = {key for key in done if key[0] in ours and key[1] < table.runs}  # of these jobs
     if table.schedule is not None:
         done &= {job.key for job in jobs}
-    ran = execution.run_jobs(
-        jobs, total, table.task, table.params, done=done, record=results.record,
-        workers=args.workers, backend=args.backend, address=args.address,
-        progress=not args.quiet, desc=table.command,
-        warm_algos=table.algos if table.warm_algos is None else table.warm_algos,
-        warmup_params=table.warmup_params)
-    store.record_compile_times(out, table.command, ran.kernels)
+    if len(done) < total:
+        if resuming:  # this invocation adds runs: record it (a rerun that adds none writes nothing)
+            store.record_config(out, table.command, table.protocol, runtime,
+                                with_sb3=table.with_sb3)
+        ran = execution.run_jobs(
+            jobs, total, table.task, table.params, done=done, record=results.record,
+            workers=args.workers, backend=args.backend, address=args.address,
+            progress=not args.quiet, desc=table.command,
+            warm_algos=table.algos if table.warm_algos is None else table.warm_algos,
+            warmup_params=table.warmup_params)
+        store.record_compile_times(out, table.command, ran.kernels)
+    else:
+        logging.getLogger("kac_bench").info("%s: all %d runs are in %s; nothing to run",
+                                            table.command, total, out)
 
     runs, trials = results.finalize(file_algos)
     summary = table.summarize(runs, trials, file_algos)
     summary_path = results.path("summary")
-    write_frame_atomic(summary_path, summary)
+    write_frame_atomic(summary_path, summary, if_changed=True)
     print(f"\n{table.title}\n{table.format_table(summary)}\n")
     written = [results.path("runs"), results.path("trials"), summary_path,
                *(results.trajectory_path(algo) for algo in file_algos), out / "config.json"]
     if not args.no_plots and table.plot is not None:
         written += _plot_quietly(table.plot, out)
-    store.log_written(out, written)
+    store.log_written(out, written, before)
     return summary
 
 
@@ -267,6 +277,17 @@ def _setup_logging(quiet: bool) -> None:
     logger.setLevel(logging.INFO)
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning as one line on stderr, ``kac-bench: warning: ...`` (no source line).
+
+    Categories other than ``UserWarning`` are named, e.g.
+    ``kac-bench: warning (RuntimeWarning): ...``.
+    """
+    kind = "" if category is UserWarning else f" ({category.__name__})"
+    text = " ".join(str(message).split())  # one line
+    print(f"kac-bench: warning{kind}: {text}", file=sys.stderr if file is None else file)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``kac-bench`` console script."""
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -278,6 +299,8 @@ def main(argv: list[str] | None = None) -> int:
     _setup_logging(args.quiet)
     try:
         with contextlib.ExitStack() as args.cleanup:  # holds the --out lock until the end
+            args.cleanup.enter_context(warnings.catch_warnings())
+            warnings.showwarning = _show_warning
             args.handler(args)
     except UsageError as exc:
         args.parser.error(str(exc))   # prints usage + message, exits with code 2

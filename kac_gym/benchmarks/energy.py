@@ -38,7 +38,7 @@ def run_energy_check(theta1: float, steps: int, out: Path, plots: bool = True) -
     """Write ``energy.csv`` (and the plot) to ``out``; return the files written."""
     frame = energy_table(theta1, steps)
     path = out / "energy.csv"
-    write_frame_atomic(path, frame)
+    write_frame_atomic(path, frame, if_changed=True)
     files = [path]
     params = make_acrobot_params()
     upright = acrobot_energy((math.pi, 0.0, 0.0, 0.0), params)

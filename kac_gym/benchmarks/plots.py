@@ -26,25 +26,45 @@ class MatplotlibMissing(ImportError):
     """matplotlib is not installed."""
 
 
+#: file metadata that would change at every save: SVG's date (its element ids are fixed by
+#: the ``svg.hashsalt`` set in :func:`pyplot`); PNG holds no date
+_STABLE_METADATA = {"svg": {"Date": None}, "png": {}}
+
+
 def pyplot():
-    """matplotlib.pyplot with the Agg backend, or ``MatplotlibMissing``."""
+    """matplotlib.pyplot with the Agg backend, or ``MatplotlibMissing``.
+
+    Sets ``svg.hashsalt`` so that an SVG's element ids depend on its content
+    only: the same data and matplotlib version give the same bytes.
+    """
     try:
         import matplotlib
     except ImportError as exc:
         raise MatplotlibMissing(
             'plots need matplotlib; run: pip install "kac-gym[plot]"') from exc
     matplotlib.use("Agg")
+    matplotlib.rcParams["svg.hashsalt"] = "kac-bench"
     import matplotlib.pyplot as plt
 
     return plt
 
 
 def save(fig, out: Path, name: str) -> list[Path]:
-    """Save ``fig`` as ``name`` in every format; close it."""
+    """Save ``fig`` as ``name`` in every format (atomically); close it.
+
+    A file that already holds the same bytes is not rewritten (a rerun of a
+    command leaves its plots, modification times included, as they were).
+    """
+    import io
+
+    from kac_gym.atomic_write import write_bytes_atomic
+
     paths = []
     for fmt in FORMATS:
         path = out / f"{name}.{fmt}"
-        fig.savefig(path, dpi=120, bbox_inches="tight")
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format=fmt, dpi=120, bbox_inches="tight", metadata=_STABLE_METADATA[fmt])
+        write_bytes_atomic(path, buffer.getvalue(), if_changed=True)
         paths.append(path)
     fig.get_figure().clf()
     return paths

@@ -83,13 +83,37 @@ def locked_out_dir(out: Path):
         lock.release()
 
 
-def log_written(out: Path, paths) -> None:
-    """Log one line naming every file of ``paths`` that exists, relative to the folder ``out``."""
+def file_stamps(out: Path) -> dict[Path, tuple[int, int]]:
+    """(modification time in ns, size) of every file in the folder ``out`` and below."""
+    stamps = {}
+    for path in Path(out).rglob("*"):
+        with contextlib.suppress(OSError):
+            st = path.stat()
+            if path.is_file():
+                stamps[path] = (st.st_mtime_ns, st.st_size)
+    return stamps
+
+
+def log_written(out: Path, paths, before: dict | None = None) -> None:
+    """Log one line naming every file of ``paths`` that exists, relative to the folder ``out``.
+
+    With ``before`` (:func:`file_stamps` of the folder at the start), only
+    the files written since are named, and the unchanged ones counted.
+    """
     out = Path(out)
-    names = [str(Path(p).relative_to(out)) if Path(p).is_relative_to(out) else str(p)
-             for p in paths if Path(p).exists()]
-    log.info("wrote %d file%s in %s: %s", len(names), "" if len(names) == 1 else "s",
-             out, ", ".join(names))
+    existing = [Path(p) for p in dict.fromkeys(paths) if Path(p).exists()]
+    unchanged = []
+    if before is not None:
+        now = {p: (p.stat().st_mtime_ns, p.stat().st_size) for p in existing}
+        unchanged = [p for p in existing if before.get(p) == now[p]]
+        existing = [p for p in existing if before.get(p) != now[p]]
+    names = [str(p.relative_to(out)) if p.is_relative_to(out) else str(p) for p in existing]
+    tail = f" ({len(unchanged)} unchanged)" if unchanged else ""
+    if not names:
+        log.info("wrote no files in %s%s", out, tail)
+        return
+    log.info("wrote %d file%s in %s%s: %s", len(names), "" if len(names) == 1 else "s",
+             out, tail, ", ".join(names))
 
 
 # ----------------------------------------------------------------------------- config.json
@@ -201,6 +225,11 @@ def load_config(out_dir: Path) -> dict:
     if not valid:
         raise ConfigMismatch(f"{path} was not written by this kac-bench; use another --out")
     return config
+
+
+def has_config_entry(out_dir: Path, command: str) -> bool:
+    """Whether the folder's config.json already has an entry for ``command``."""
+    return command in load_config(out_dir)["commands"]
 
 
 def check_config(out_dir: Path, command: str, protocol: dict) -> None:

@@ -164,7 +164,7 @@ def report_directory(out: Path, envs, sb3_output) -> list[Path]:
             continue
         summary = summarize_protocol(runs, trials, protocol)
         path = store.path("summary")
-        write_frame_atomic(path, summary)
+        write_frame_atomic(path, summary, if_changed=True)
         print(f"\n{title(protocol)}\n{format_comparison(summary, env)}\n")
         written.append(path)
     return written

@@ -255,7 +255,7 @@ def execute_sweep(config: SweepConfig, args, out: Path):
     import pandas as pd
 
     from kac_gym.benchmarks.execution import run_jobs, run_seed
-    from kac_gym.benchmarks.store import record_config
+    from kac_gym.benchmarks.store import file_stamps, has_config_entry, record_config
 
     cells: dict[str, Cell] = {}
     where: dict[str, str] = {}
@@ -277,7 +277,10 @@ def execute_sweep(config: SweepConfig, args, out: Path):
 
     runtime = {"workers": args.workers, "backend": args.backend, "address": args.address,
                "file": config.path}
-    record_config(out, "sweep", record, runtime)
+    before = file_stamps(out)
+    resuming = has_config_entry(out, "sweep")
+    if not resuming:  # a new sweep: config.json before any result
+        record_config(out, "sweep", record, runtime)
     spec = output_spec(config.protocol)
     store = SweepStore(out, spec, cells, config.runs, args.seed)
     for key, cell in cells.items():
@@ -285,18 +288,25 @@ def execute_sweep(config: SweepConfig, args, out: Path):
         write_json_atomic(out / "cells" / key / "cell.json",
                           {"algo": cell.algo, "agent_kwargs": cell.agent_kwargs,
                            "env_kwargs": cell.env_kwargs, "reset": cell.reset,
-                           "protocol": config.protocol, **config.params, "seed": args.seed})
-    jobs = (SweepJob(algo=cell.algo, run=run, seed=run_seed(args.seed, run),
+                           "protocol": config.protocol, **config.params, "seed": args.seed},
+                          if_changed=True)
+    jobs = [SweepJob(algo=cell.algo, run=run, seed=run_seed(args.seed, run),
                      agent_kwargs=dict(cell.agent_kwargs), env_kwargs=dict(cell.env_kwargs),
                      cell=key, reset=dict(cell.reset))
-            for key, cell in cells.items() for run in range(config.runs))
+            for key, cell in cells.items() for run in range(config.runs)]
     params = {"protocol": config.protocol, **{k: v for k, v in config.params.items()
                                               if k != "runs"}}
     log.info("sweep: %d points x %d algorithms = %d distinct cells x %d runs",
              len(config.points), len(config.algos), len(cells), config.runs)
-    run_jobs(jobs, len(cells) * config.runs, run_sweep_job, params,
-             done=store.open(), record=store.record, workers=args.workers, backend=args.backend,
-             address=args.address, progress=not args.quiet, desc="sweep")
+    done = store.open()
+    if any(job.key not in done for job in jobs):
+        if resuming:  # this invocation adds runs: record it (a rerun that adds none writes nothing)
+            record_config(out, "sweep", record, runtime)
+        run_jobs(jobs, len(jobs), run_sweep_job, params,
+                 done=done & {job.key for job in jobs}, record=store.record, workers=args.workers,
+                 backend=args.backend, address=args.address, progress=not args.quiet, desc="sweep")
+    else:
+        log.info("sweep: all %d runs are in %s; nothing to run", len(jobs), out)
 
     stats = {}
     for key, cell in cells.items():
@@ -318,13 +328,13 @@ def execute_sweep(config: SweepConfig, args, out: Path):
                          "algo": algo, "cell": key})
     columns = summary_columns(config.protocol, setting_keys)
     summary = pd.DataFrame(rows, columns=columns)
-    write_frame_atomic(out / "sweep_points.csv", pd.DataFrame(point_rows))
-    write_frame_atomic(out / "sweep_summary.csv", summary)
+    write_frame_atomic(out / "sweep_points.csv", pd.DataFrame(point_rows), if_changed=True)
+    write_frame_atomic(out / "sweep_summary.csv", summary, if_changed=True)
     print(format_sweep(summary, config))
     written = [out / "sweep_points.csv", out / "sweep_summary.csv", out / "config.json"]
     if not args.no_plots:
         written += plot_sweep_quietly(out)
-    log_written(out, written)
+    log_written(out, written, before)
     log.info("and %d cell folders %s/cells/<algo>-<hash>/ (cell.json, %s_runs.csv, %s_trials.csv, "
              "trajectory CSVs)", len(cells), out, spec.prefix, spec.prefix)
     return summary
