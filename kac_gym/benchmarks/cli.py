@@ -149,6 +149,7 @@ def run_table(protocol, args):
     """
     from kac_gym.atomic_write import write_frame_atomic
     from kac_gym.benchmarks import checks, execution, store
+    from kac_gym.benchmarks.text_table import wrap
 
     request = checks.check_table(args, protocol)
     table = protocol.plan(args, request)
@@ -199,7 +200,8 @@ def run_table(protocol, args):
     summary = table.summarize(runs, trials, file_algos)
     summary_path = results.path("summary")
     write_frame_atomic(summary_path, summary, if_changed=True)
-    print(f"\n{table.title}\n{table.format_table(summary)}\n")
+    title = table.title(summary) if callable(table.title) else table.title
+    print(f"\n{wrap(title)}\n{table.format_table(summary)}\n")
     written = [results.path("runs"), results.path("trials"), summary_path,
                *(results.trajectory_path(algo) for algo in file_algos), out / "config.json"]
     if not args.no_plots and table.plot is not None:

@@ -172,7 +172,7 @@ class TableRun:
     runs: int
     summarize: Callable          # (runs_df, trials_df, algos) -> summary DataFrame
     format_table: Callable       # summary DataFrame -> str
-    title: str
+    title: str | Callable        # or summary DataFrame -> str (a heading that counts its rows)
     #: algorithms whose first run warms numba's cache in this process before the
     #: workers start (None: all of them; the kac_gym agents' runs are compiled loops)
     warm_algos: list[str] | None = None

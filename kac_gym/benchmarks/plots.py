@@ -4,7 +4,7 @@
   (successful runs); for acrobot ``acrobot_steps_per_success`` (steps of the
   successful trials).
 - ``<p>_learning_curve``: steps per trial against the trial index, median and
-  quartiles over runs. A run that stopped at its success counts as balancing
+  quartiles over runs (cart-pole: a logarithmic trial axis). A run that stopped at its success counts as balancing
   for the remaining trials (it would); a run that stopped otherwise drops out.
 - ``<p>_trajectory``: Fig. 5 / Fig. 7 style, one recorded trial per algorithm
   (cart-pole: angle and position; acrobot: theta1 and theta2) over time.
@@ -124,15 +124,21 @@ def _curve_matrix(trials: pd.DataFrame, key: str, carry: dict) -> pd.DataFrame:
     return matrix
 
 
-def _learning_curve(plt, curves: dict, ylabel: str, title: str):
-    """Median and quartiles of steps per trial against the trial index."""
+def _learning_curve(plt, curves: dict, ylabel: str, title: str, log_x: bool = False):
+    """Median and quartiles of steps per trial against the trial index (1-based).
+
+    ``log_x``: a logarithmic trial axis (the cart-pole: most runs succeed in
+    the first ~200 of up to 2000 trials, and a linear axis squeezes them).
+    """
     fig, ax = plt.subplots(figsize=(7, 4))
     for algo, matrix in curves.items():
         q = matrix.quantile([0.25, 0.5, 0.75], axis=1).T
         line, = ax.plot(q.index, q[0.5], label=f"{algo} (median)")
         ax.fill_between(q.index, q[0.25], q[0.75], color=line.get_color(), alpha=0.2)
     ax.set_yscale("log")
-    ax.set_xlabel("trial")
+    if log_x:
+        ax.set_xscale("log")
+    ax.set_xlabel("trial (log scale)" if log_x else "trial")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
@@ -155,7 +161,7 @@ def _trials_plots(plt, out: Path, prefix: str, runs: pd.DataFrame, trials) -> li
                              runs.loc[runs["algo"] == algo, "success"].astype(bool)))
             curves[algo] = _curve_matrix(trials[trials["algo"] == algo], "run", carry)
         fig = _learning_curve(plt, curves, "steps per trial",
-                              f"{prefix}: steps per trial (median, quartiles over runs)")
+                              f"{prefix}: steps per trial (median, quartiles over runs)", log_x=True)
         files += save(fig, out, f"{prefix}_learning_curve")
     if prefix == "cartpole":
         files += _trajectory_plot(plt, out, prefix, algos, [

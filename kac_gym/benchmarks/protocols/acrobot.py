@@ -143,6 +143,7 @@ def format_steps_table(summary, paper: dict | None) -> str:
 
     from kac_gym.benchmarks.statistics import number_text as _num
     from kac_gym.benchmarks.statistics import paper_cells
+    from kac_gym.benchmarks.text_table import fit_table
 
     rows = []
     for s in summary.to_dict("records"):
@@ -155,4 +156,4 @@ def format_steps_table(summary, paper: dict | None) -> str:
             "seeds": s["seeds"],
             **paper_cells(s["algo"], paper),
         })
-    return pd.DataFrame(rows).to_string(index=False)
+    return fit_table(pd.DataFrame(rows))

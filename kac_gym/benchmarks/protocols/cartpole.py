@@ -152,6 +152,7 @@ def format_trials_table(summary, paper: dict | None) -> str:
 
     from kac_gym.benchmarks.statistics import number_text as _num
     from kac_gym.benchmarks.statistics import paper_cells
+    from kac_gym.benchmarks.text_table import fit_table
 
     rows = []
     for s in summary.to_dict("records"):
@@ -164,4 +165,4 @@ def format_trials_table(summary, paper: dict | None) -> str:
             "median": _num(s["median_trials"], 1),
         }
         rows.append({**row, **paper_cells(s["algo"], paper)})
-    return pd.DataFrame(rows).to_string(index=False)
+    return fit_table(pd.DataFrame(rows))

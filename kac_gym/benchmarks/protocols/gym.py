@@ -258,7 +258,7 @@ def _check_env(env_id: str, env_args: dict):
 
 def plan(args, request) -> TableRun:
     """The evaluation-return runs of ``--env`` with the checked input."""
-    from kac_gym.benchmarks.protocols.gym_report import format_gym_table, summarize_gym
+    from kac_gym.benchmarks.protocols.gym_report import format_gym_table, gym_title, summarize_gym
 
     every = _eval_every(args)
     target = args.target if args.target is not None else DEFAULT_TARGETS.get(args.env)
@@ -279,8 +279,7 @@ def plan(args, request) -> TableRun:
         protocol=merged, algos=request.algos, runs=args.runs,
         summarize=lambda runs, trials, algos: summarize_gym(runs, algos),
         format_table=lambda summary: format_gym_table(summary, target),
-        title=f"{args.env}: runs x {args.budget} env steps, evaluation "
-              f"({args.eval_episodes} deterministic episodes, held-out seeds) every {every} steps",
+        title=lambda summary: gym_title(args.env, summary, args.budget, args.eval_episodes, every),
         warm_algos=[], file_algos=canonical_order(merged["algos"]),
         resume_protocol=_extensible(out, protocol, for_check=True),
         plot=plot_folder, with_sb3=bool(request.sb3_algos))

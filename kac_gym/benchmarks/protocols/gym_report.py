@@ -57,17 +57,39 @@ def summarize_gym(runs: pd.DataFrame, algos: list[str]) -> pd.DataFrame:
 
 
 def format_gym_table(summary: pd.DataFrame, target) -> str:
-    """A plain-text table of the summary."""
-    lines = [f"{'algo':<10}{'reached':>9}{'final return [95% CI]':>30}{'best return':>13}"
-             f"{'steps@target':>14}{'train s@target':>16}{'train s/run':>13}"]
-    for row in summary.itertuples():
-        ci = f"{row.final_return_mean:.1f} [{row.final_ci_low:.1f}, {row.final_ci_high:.1f}]"
-        lines.append(f"{row.algo:<10}{f'{row.successes}/{row.runs}':>9}{ci:>30}"
-                     f"{row.best_return_mean:>13.1f}{row.median_steps_to_target:>14.0f}"
-                     f"{row.median_train_wall_to_target_s:>16.2f}{row.train_wall_s_mean:>13.1f}")
+    """A plain-text table of the summary (at most 100 columns; ``-`` where there is no value)."""
+    from kac_gym.benchmarks.text_table import compact, fit_table, wrap
+
+    def num(value, digits):
+        return "-" if pd.isna(value) else f"{value:.{digits}f}"
+
+    table = pd.DataFrame({
+        "algo": summary["algo"],
+        "reached": [f"{k}/{n}" for k, n in zip(summary["successes"], summary["runs"])],
+        "final return [95% CI]": [
+            f"{num(m, 1)} [{num(lo, 1)}, {num(hi, 1)}]" for m, lo, hi in
+            zip(summary["final_return_mean"], summary["final_ci_low"], summary["final_ci_high"])],
+        "best return": [num(v, 1) for v in summary["best_return_mean"]],
+        "steps@target": [compact(v) for v in summary["median_steps_to_target"]],
+        "train s@target": [num(v, 2) for v in summary["median_train_wall_to_target_s"]],
+        "train s/run": [num(v, 1) for v in summary["train_wall_s_mean"]],
+    })
+    text = fit_table(table)
     if target is not None:
-        lines.append(f"(target: mean evaluation return >= {target}; medians over the runs that reached it)")
-    return "\n".join(lines)
+        text += "\n" + wrap(f"(target: mean evaluation return >= {target}; @target: medians over "
+                            "the runs that reached it)")
+    return text
+
+
+def gym_title(env_id: str, summary: pd.DataFrame, budget: int, eval_episodes: int,
+              every: int) -> str:
+    """The heading of the gym table: the runs per algorithm (from the summary) and the budget."""
+    counts = sorted({int(n) for n in summary["runs"]})
+    runs = (f"{counts[0]} run{'s' if counts[0] != 1 else ''}" if len(counts) == 1
+            else f"{'-'.join(str(n) for n in (counts[0], counts[-1]))} runs (per algorithm: "
+                 "'reached')")
+    return (f"{env_id}: {runs} x {budget} env steps, evaluation ({eval_episodes} deterministic "
+            f"episodes, held-out seeds) every {every} steps")
 
 
 def plot_folder(out) -> list[Path]:

@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 
 from kac_gym.benchmarks.statistics import iqm, iqm_ci, wilson_interval
+from kac_gym.benchmarks.text_table import compact, fit_table, is_missing, wrap
 from kac_gym.atomic_write import write_frame_atomic
 from kac_gym.benchmarks.store import ResultsStore, load_config
 
@@ -108,18 +109,18 @@ def format_comparison(summary: pd.DataFrame, env: str) -> str:
     table["episodes"] = [_cell(summary.loc[i], "success_episodes") for i in summary.index]
     for m in measures:
         table[m] = [_cell(summary.loc[i], m) for i in summary.index]
-    return table.to_string(index=False)
+    return fit_table(table)
 
 
 def _cell(row: pd.Series, measure: str) -> str:
-    """``IQM [low, high]`` with 3 significant digits ("-" if no value)."""
+    """``IQM [low, high]`` with 3 significant digits, k / M suffixes ("-" if no value)."""
     value = row[f"{measure}_iqm"]
-    if not np.isfinite(value):
+    if is_missing(value):
         return "-"
     low, high = row[f"{measure}_ci_low"], row[f"{measure}_ci_high"]
-    if not np.isfinite(low):
-        return f"{value:.3g}"
-    return f"{value:.3g} [{low:.3g}, {high:.3g}]"
+    if is_missing(low):
+        return compact(value)
+    return f"{compact(value)} [{compact(low)}, {compact(high)}]"
 
 
 def comparison_protocol(out: Path, env: str) -> dict | None:
@@ -165,6 +166,6 @@ def report_directory(out: Path, envs, sb3_output) -> list[Path]:
         summary = summarize_protocol(runs, trials, protocol)
         path = store.path("summary")
         write_frame_atomic(path, summary, if_changed=True)
-        print(f"\n{title(protocol)}\n{format_comparison(summary, env)}\n")
+        print(f"\n{wrap(title(protocol))}\n{format_comparison(summary, env)}\n")
         written.append(path)
     return written

@@ -345,6 +345,7 @@ def format_sweep(summary, config: SweepConfig) -> str:
     import pandas as pd
 
     from kac_gym.benchmarks.statistics import number_text as _num
+    from kac_gym.benchmarks.text_table import fit_table, wrap
 
     labels = {p.index: _point_label(p, config.swept, config.points) for p in config.points}
     unit = "trials" if config.protocol == "cartpole" else "steps"
@@ -360,7 +361,7 @@ def format_sweep(summary, config: SweepConfig) -> str:
         })
     title = (f"Sweep {config.path} ({config.protocol}, {config.runs} "
              f"{'runs' if config.protocol == 'cartpole' else 'seeds'} per cell)")
-    return f"\n{title}\n{pd.DataFrame(lines).to_string(index=False)}\n"
+    return f"\n{wrap(title)}\n{fit_table(pd.DataFrame(lines))}\n"
 
 
 def plot_sweep_quietly(out: Path) -> list[Path]:
