@@ -16,7 +16,7 @@ ACROBOT_SUMMARY = ["algo", "seeds", "trials", "successes", "success_rate", "min_
 
 
 def test_cartpole_files_and_schemas(tmp_path, capsys):
-    assert run_cli(*TINY_CARTPOLE, "--workers", 1, "--out", tmp_path) == 0
+    assert run_cli(*TINY_CARTPOLE, "--trajectories", "--workers", 1, "--out", tmp_path) == 0
     runs = read(tmp_path, "cartpole_runs.csv")
     assert list(runs.columns) == CARTPOLE_RUNS
     assert list(runs["algo"]) == ["kac"] * 3 + ["fast-ahc"] * 3 + ["ac"] * 3
@@ -59,8 +59,8 @@ def test_acrobot_files_and_schemas(tmp_path, capsys):
 
 def test_plot_command_writes_png_and_svg(tmp_path):
     pytest.importorskip("matplotlib")
-    run_cli(*TINY_CARTPOLE, "--workers", 1, "--out", tmp_path)
-    run_cli(*TINY_ACROBOT, "--workers", 1, "--out", tmp_path)
+    run_cli(*TINY_CARTPOLE, "--trajectories", "--workers", 1, "--out", tmp_path)
+    run_cli(*TINY_ACROBOT, "--trajectories", "--workers", 1, "--out", tmp_path)
     assert run_cli("plot", tmp_path, "--quiet") == 0
     for name in ("cartpole_trials_to_success", "cartpole_learning_curve", "cartpole_trajectory",
                  "acrobot_steps_per_success", "acrobot_learning_curve", "acrobot_trajectory"):

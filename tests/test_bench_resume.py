@@ -11,11 +11,11 @@ def _truncate(path, keep_rows: int, partial: str) -> None:
 
 def test_resume_after_interruption_equals_uninterrupted(tmp_path):
     full, cut = tmp_path / "full", tmp_path / "cut"
-    run_cli(*TINY_CARTPOLE, "--workers", 1, "--out", full)
-    run_cli(*TINY_CARTPOLE, "--workers", 1, "--out", cut)
+    run_cli(*TINY_CARTPOLE, "--trajectories", "--workers", 1, "--out", full)
+    run_cli(*TINY_CARTPOLE, "--trajectories", "--workers", 1, "--out", cut)
     _truncate(cut / "cartpole_runs.csv", 4, "fast-ahc,2,12")
     _truncate(cut / "cartpole_trials.csv", 7, "ac,1,")   # trial rows of unfinished runs too
-    run_cli(*TINY_CARTPOLE, "--workers", 1, "--out", cut)
+    run_cli(*TINY_CARTPOLE, "--trajectories", "--workers", 1, "--out", cut)
     for name in ("cartpole_runs.csv", "cartpole_summary.csv", "cartpole_trials.csv"):
         assert without_wall(read(cut, name)).equals(without_wall(read(full, name))), name
     for algo in ("kac", "fast-ahc", "ac"):

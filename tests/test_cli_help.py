@@ -32,7 +32,7 @@ def test_every_option_has_help():
 
 
 def test_wrote_line_lists_every_file(tmp_path, capsys):
-    assert run_cli(*TINY_CARTPOLE, "--workers", 1, "--out", tmp_path) == 0
+    assert run_cli(*TINY_CARTPOLE, "--trajectories", "--workers", 1, "--out", tmp_path) == 0
     wrote = [line for line in capsys.readouterr().err.splitlines() if line.startswith("kac-bench: wrote ")]
     assert len(wrote) == 1
     listed = set(wrote[0].split(f"{tmp_path}: ", 1)[1].split(", "))

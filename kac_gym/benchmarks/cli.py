@@ -50,6 +50,10 @@ def _add_run_options(p: argparse.ArgumentParser, algos_default: str) -> None:
     p.add_argument("--env-arg", action="append", metavar="KEY=VALUE",
                    help="env constructor keyword argument (JSON value), repeatable")
     p.add_argument("--no-plots", action="store_true", help="do not write plots")
+    p.add_argument("--trajectories", action="store_true",
+                   help="cartpole, acrobot: also write one per-step trajectory CSV per algorithm "
+                        "(~1.5 MB each on the cart-pole) and its plot, from the runs this "
+                        "invocation runs")
     p.add_argument("--quiet", action="store_true", help="no progress bar, log lines only")
 
 
@@ -172,7 +176,7 @@ def run_table(protocol, args):
         total = len(jobs)
     file_algos = table.file_algos or table.algos
     results = store.ResultsStore(out, table.spec, execution.protocol_run(
-        file_algos, table.protocol["runs"], args.seed))
+        file_algos, table.protocol["runs"], args.seed), trajectories=args.trajectories)
     try:
         done = results.open()
     except store.CsvHeaderMismatch as exc:

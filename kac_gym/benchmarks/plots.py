@@ -128,11 +128,16 @@ def _learning_curve(plt, curves: dict, ylabel: str, title: str, log_x: bool = Fa
     """Median and quartiles of steps per trial against the trial index (1-based).
 
     ``log_x``: a logarithmic trial axis (the cart-pole: most runs succeed in
-    the first ~200 of up to 2000 trials, and a linear axis squeezes them).
+    the first ~200 of up to 2000 trials, and a linear axis squeezes them),
+    drawn at every trial up to 100 and at ~200 log-spaced trials beyond
+    (exact quantiles at those trials).
     """
     fig, ax = plt.subplots(figsize=(7, 4))
     for algo, matrix in curves.items():
         q = matrix.quantile([0.25, 0.5, 0.75], axis=1).T
+        if log_x and len(q) > 300:  # every trial to 100, then ~200 log-spaced ones: a small SVG
+            keep = np.concatenate([np.arange(1, 101), np.geomspace(1, q.index.max(), 200).round()])
+            q = q.loc[q.index.isin(np.unique(keep))]
         line, = ax.plot(q.index, q[0.5], label=f"{algo} (median)")
         ax.fill_between(q.index, q[0.25], q[0.75], color=line.get_color(), alpha=0.2)
     ax.set_yscale("log")

@@ -9,9 +9,10 @@ A folder ``--out DIR`` holds, for a protocol with file prefix ``p``:
   this file is the authority on which runs are done;
 - ``p_trials.csv``: per-trial rows, appended *before* the run's row, so a crash
   in between leaves trial rows of an unfinished run, which are dropped on resume;
-- ``p_trajectory_<algo>.csv``: one trajectory per algorithm, that of the
-  successful run with the lowest run index (the lowest run index if none
-  succeeded), so the choice does not depend on completion order;
+- ``p_trajectory_<algo>.csv`` (table commands: with ``--trajectories`` only):
+  one trajectory per algorithm, that of the successful run with the lowest
+  run index (the lowest run index if none succeeded) among the runs run with
+  the flag, so the choice does not depend on completion order;
 - ``p_summary.csv``, written by the command when the runs are done.
 
 Every whole-file write goes through :mod:`kac_gym.atomic_write` (a reader or
@@ -404,10 +405,17 @@ class ResultsStore:
     """Appends results of one protocol to its files and resumes from them."""
 
     def __init__(self, out_dir: Path, spec: OutputSpec,
-                 valid_run: Callable[[str, int, str], bool] | None = None):
-        """``valid_run(algo, run, seed_text)`` says whether a stored run row belongs to the protocol."""
+                 valid_run: Callable[[str, int, str], bool] | None = None,
+                 trajectories: bool = True):
+        """``valid_run(algo, run, seed_text)`` says whether a stored run row belongs to the protocol.
+
+        ``trajectories``: whether to write the trajectory CSVs (``kac-bench
+        --trajectories``; they are the bulk of a folder: ~1.5 MB per
+        algorithm on the cart-pole).
+        """
         self.out_dir = Path(out_dir)
         self.spec = spec
+        self.trajectories = trajectories
         self.valid_run = valid_run
         self.runs_log = CsvLog(self.path("runs"), spec.run_columns)
         self.trials_log = CsvLog(self.path("trials"), spec.trial_columns)
@@ -496,7 +504,7 @@ class ResultsStore:
         trial_rows = self._trial_rows(result)
         self.trials_log.append(trial_rows)
         self._trials.extend(trial_rows)
-        if result.trajectory is not None and self.spec.state_columns:
+        if result.trajectory is not None and self.spec.state_columns and self.trajectories:
             self._maybe_write_trajectory(result)
         row = {"algo": job.algo, "run": job.run, "seed": job.seed, **result.row}
         run_row = [_format_value(row[c]) for c in self.spec.run_columns]
