@@ -54,6 +54,9 @@ def _add_run_options(p: argparse.ArgumentParser, algos_default: str) -> None:
                    help="cartpole, acrobot: also write one per-step trajectory CSV per algorithm "
                         "(~1.5 MB each on the cart-pole) and its plot, from the runs this "
                         "invocation runs")
+    p.add_argument("--save-model", action="store_true",
+                   help="cartpole, acrobot: save each run's trained agent as "
+                        "OUT/models/<table>_<algo>_run<k>.zip (see 'kac-bench play')")
     p.add_argument("--quiet", action="store_true", help="no progress bar, log lines only")
 
 
@@ -124,6 +127,12 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="log lines only")
     p.set_defaults(handler=_lazy("kac_gym.benchmarks.energy", "energy_command"), parser=p)
 
+    p = sub.add_parser("play", help="evaluate a saved agent on an env; render it or record a video")
+    from kac_gym.benchmarks.play import add_arguments as add_play_arguments
+
+    add_play_arguments(p)
+    p.set_defaults(handler=_lazy("kac_gym.benchmarks.play", "play_command"), parser=p)
+
     p = sub.add_parser("plot", help="regenerate the plots of an output folder from its CSVs")
     p.add_argument("dir", help="output folder of a previous command")
     p.add_argument("--quiet", action="store_true", help="log lines only")
@@ -157,6 +166,11 @@ def run_table(protocol, args):
 
     request = checks.check_table(args, protocol)
     table = protocol.plan(args, request)
+    if args.save_model:
+        if table.command not in ("cartpole", "acrobot"):
+            raise UsageError("--save-model: the cartpole and acrobot commands only (SB3 models: "
+                             "train them with SB3 itself)")
+        table.params["save_model"] = True
     out = request.out
     try:
         store.check_config(out, table.command, table.resume_protocol or table.protocol)
@@ -211,6 +225,13 @@ def run_table(protocol, args):
     if not args.no_plots and table.plot is not None:
         written += _plot_quietly(table.plot, out)
     store.log_written(out, written, before)
+    models = [p for p in sorted((out / store.MODELS_DIR).glob(f"{table.spec.prefix}_*.zip"))
+              if before.get(p) != (p.stat().st_mtime_ns, p.stat().st_size)]
+    if models:
+        logging.getLogger("kac_bench").info(
+            "saved %d trained agent%s in %s (e.g. %s); evaluate one with: kac-bench play MODEL "
+            "--env ENV_ID", len(models), "" if len(models) == 1 else "s", out / store.MODELS_DIR,
+            models[0].name)
     return summary
 
 

@@ -93,6 +93,22 @@ class RunResult:
     trials: dict[str, np.ndarray] = field(default_factory=dict)
     trajectory: Trajectory | None = None
     compile_s: float = 0.0
+    #: the trained agent as a model file's bytes (``--save-model``), or None
+    model: bytes | None = None
+
+
+def saved_model(agent, params: dict) -> bytes | None:
+    """``agent`` saved to bytes when the command asked for ``--save-model`` (else None).
+
+    No-learning controls without ``save`` (the random policy) give None.
+    """
+    if not params.get("save_model") or not hasattr(agent, "save"):
+        return None
+    import io
+
+    buffer = io.BytesIO()
+    agent.save(buffer)
+    return buffer.getvalue()
 
 
 Task = Callable[[Job, dict], RunResult]

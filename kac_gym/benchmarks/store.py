@@ -13,7 +13,10 @@ A folder ``--out DIR`` holds, for a protocol with file prefix ``p``:
   one trajectory per algorithm, that of the successful run with the lowest
   run index (the lowest run index if none succeeded) among the runs run with
   the flag, so the choice does not depend on completion order;
-- ``p_summary.csv``, written by the command when the runs are done.
+- ``p_summary.csv``, written by the command when the runs are done;
+- ``models/p_<algo>_run<k>.zip`` (``--save-model``): the trained agent of
+  each run this invocation runs (written atomically before its run row;
+  ``kac-bench play`` evaluates and renders one).
 
 Every whole-file write goes through :mod:`kac_gym.atomic_write` (a reader or
 a crash never sees half a file); the CSV logs are append-only with fsync
@@ -45,7 +48,8 @@ from typing import TYPE_CHECKING
 import filelock
 import numpy as np
 
-from kac_gym.atomic_write import write_frame_atomic, write_json_atomic, write_text_atomic
+from kac_gym.atomic_write import (write_bytes_atomic, write_frame_atomic, write_json_atomic,
+                                  write_text_atomic)
 
 if TYPE_CHECKING:  # for annotations only: the store never calls into execution
     from kac_gym.benchmarks.execution import RunResult
@@ -194,7 +198,10 @@ def compare_protocols(stored: dict, wanted: dict) -> list[str]:
 
 
 #: files and folders that are results: a folder holding one needs its config.json
-RESULT_PATTERNS = ("*_runs.csv", "*_trials.csv", "*_summary.csv", "*_trajectory_*.csv", "cells")
+RESULT_PATTERNS = ("*_runs.csv", "*_trials.csv", "*_summary.csv", "*_trajectory_*.csv", "cells",
+                   "models")
+#: the folder of ``--save-model``'s files, ``models/<prefix>_<algo>_run<k>.zip``
+MODELS_DIR = "models"
 
 
 def load_config(out_dir: Path) -> dict:
@@ -427,6 +434,10 @@ class ResultsStore:
         """Path of ``<prefix>_<kind>.csv``."""
         return self.out_dir / f"{self.spec.prefix}_{kind}.csv"
 
+    def model_path(self, algo: str, run: int) -> Path:
+        """Path of the trained agent of run ``run`` of ``algo`` (``--save-model``)."""
+        return self.out_dir / MODELS_DIR / f"{self.spec.prefix}_{algo}_run{run}.zip"
+
     def trajectory_path(self, algo: str) -> Path:
         """Path of the trajectory CSV of ``algo``."""
         return self.path(f"trajectory_{algo}")
@@ -506,6 +517,10 @@ class ResultsStore:
         self._trials.extend(trial_rows)
         if result.trajectory is not None and self.spec.state_columns and self.trajectories:
             self._maybe_write_trajectory(result)
+        if result.model is not None:  # before the run row: a finished run has its model
+            path = self.model_path(job.algo, job.run)
+            path.parent.mkdir(exist_ok=True)
+            write_bytes_atomic(path, result.model)
         row = {"algo": job.algo, "run": job.run, "seed": job.seed, **result.row}
         run_row = [_format_value(row[c]) for c in self.spec.run_columns]
         self.runs_log.append([run_row])

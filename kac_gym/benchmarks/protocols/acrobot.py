@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from kac_gym.benchmarks.execution import (Job, RunResult, TableRun, Trajectory, make_env,
+from kac_gym.benchmarks.execution import (Job, RunResult, TableRun, Trajectory, make_env, saved_model,
                                           padded_actions, step_seconds)
 from kac_gym.benchmarks.store import OutputSpec
 
@@ -45,7 +45,8 @@ def run_acrobot(job: Job, params: dict) -> RunResult:
            "env_steps": int(res.env_steps), "wall_s": round(wall_s, 6)}
     trials_data = {"trial": np.arange(1, len(steps) + 1), "success": success, "steps": steps}
     return RunResult(job=job, row=row, trials=trials_data, compile_s=res.compile_s,
-                     trajectory=_trajectory(res, success, step_seconds("acrobot", env)))
+                     trajectory=_trajectory(res, success, step_seconds("acrobot", env)),
+                     model=saved_model(agent, params))
 
 
 def _trajectory(res, success: np.ndarray, dt: float) -> Trajectory | None:

@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from kac_gym.benchmarks.execution import (Job, RunResult, TableRun, Trajectory, make_env,
+from kac_gym.benchmarks.execution import (Job, RunResult, TableRun, Trajectory, make_env, saved_model,
                                           padded_actions, step_seconds)
 from kac_gym.benchmarks.store import OutputSpec
 
@@ -48,7 +48,8 @@ def run_cartpole(job: Job, params: dict) -> RunResult:
            "wall_s": round(wall_s, 6)}
     trials_data = {"trial": np.arange(1, len(steps) + 1), "steps": steps}
     return RunResult(job=job, row=row, trials=trials_data, compile_s=res.compile_s,
-                     trajectory=_trajectory(res, trials, success, step_seconds("cartpole", env)))
+                     trajectory=_trajectory(res, trials, success, step_seconds("cartpole", env)),
+                     model=saved_model(agent, params))
 
 
 def _trajectory(res, trial: int, success: bool, dt: float) -> Trajectory | None:
