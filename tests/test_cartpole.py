@@ -52,7 +52,7 @@ def test_bit_for_bit_against_gymnasium_cartpole_v1():
 
 
 def _spec_barto(state, force):
-    """SPEC section 2 (corrected Barto et al. 1983), written out once more."""
+    """docs/physics.md (corrected Barto et al. 1983), written out once more."""
     x, x_dot, th, th_dot = state
     sgn = np.sign(x_dot)
     th_acc = (

@@ -1,7 +1,7 @@
 """KACAcrobot-v0: the acrobot swing-up task of Wang & Zhao (IJCNN 2014), section IV.B.
 
 Dynamics: Sutton & Barto's "book" acrobot (as Gymnasium ``Acrobot-v1``), in
-the corrected form of the project SPEC (see
+the corrected form of ``docs/physics.md`` (see
 :mod:`kac_gym.envs.acrobot_dynamics`), integrated over one decision step of
 0.2 s by four semi-implicit Euler sub-steps of 0.05 s (the default, the
 book's time step), Gymnasium's RK4 step (bit for bit) or four explicit Euler

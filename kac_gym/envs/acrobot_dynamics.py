@@ -4,7 +4,7 @@ Source of the equations: Sutton & Barto, *Reinforcement Learning: An
 Introduction* (1998), section 11.3 (after Spong 1995 / DeJong & Spong 1994),
 as implemented by Gymnasium ``Acrobot-v1``
 (``gymnasium/envs/classic_control/acrobot.py``, from RLPy), in the corrected
-form of ``/work/shared/SPEC.md`` section 2::
+form of ``docs/physics.md``::
 
     d1     = m1 lc1^2 + m2 (l1^2 + lc2^2 + 2 l1 lc2 cos(t2)) + I1 + I2
     d2     = m2 (lc2^2 + l1 lc2 cos(t2)) + I2

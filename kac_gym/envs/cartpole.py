@@ -1,7 +1,7 @@
 """KACCartPole-v0: the cart-pole balancing task of Wang & Zhao (IJCNN 2014), section IV.A.
 
 Dynamics: Barto, Sutton & Anderson (1983) with cart and pole friction, in the
-corrected form of the project SPEC (see :mod:`kac_gym.envs.cartpole_dynamics`),
+corrected form of ``docs/physics.md`` (see :mod:`kac_gym.envs.cartpole_dynamics`),
 Florian's (2007) friction model, or Gymnasium ``CartPole-v1``'s frictionless
 equations (bit for bit). The step itself is the numba kernel
 :func:`~kac_gym.envs.cartpole_dynamics.cartpole_step`.

@@ -10,8 +10,8 @@ Sources of the equations:
   adaptive elements that can solve difficult learning control problems",
   IEEE Trans. SMC 13(5), with cart-track friction ``mu_c sgn(x_dot)`` (a force)
   and pole-hinge friction ``mu_p theta_dot`` (a torque), in the corrected form
-  of ``/work/shared/SPEC.md`` section 2 (Wang & Zhao 2014 print eq. (18)
-  without the ``/(m_c + m)`` and with the sign of the ``mu_c`` term flipped)::
+  of ``docs/physics.md`` (Wang & Zhao 2014 print eq. (18) without the
+  ``/(m_c + m)`` and with the sign of the ``mu_c`` term flipped)::
 
       theta_acc = [ g sin(th) + cos(th) ((-F - m l th_dot^2 sin(th) + mu_c sgn(x_dot)) / (m_c + m))
                     - mu_p th_dot / (m l) ] / [ l (4/3 - m cos^2(th) / (m_c + m)) ]

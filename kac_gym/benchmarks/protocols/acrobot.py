@@ -1,4 +1,4 @@
-"""Acrobot protocol of Table III (SPEC section 5): ``kac-bench acrobot``.
+"""Acrobot protocol of Table III (the paper's section IV.B; ``docs/results.md``): ``kac-bench acrobot``.
 
 Per seed, one agent learns over ``trials`` consecutive trials of at most
 ``max_steps`` steps, each from rest; per trial: reached the goal, steps.

@@ -1,4 +1,4 @@
-"""Cart-pole protocol of Table II (SPEC section 5): ``kac-bench cartpole``.
+"""Cart-pole protocol of Table II (the paper's section IV.A; ``docs/results.md``): ``kac-bench cartpole``.
 
 R independent runs, each a fresh agent seeded from (base seed, run index), at
 most ``max_trials`` trials; a run succeeds at the first trial that lasts
