@@ -9,7 +9,6 @@ import socket
 import subprocess
 import sys
 import time
-import warnings
 
 import pandas as pd
 import pytest
@@ -52,7 +51,7 @@ def test_results_without_config_json_are_refused(tmp_path, capsys):
     assert "no config.json" in err
 
 
-def test_resume_drops_and_reports_duplicate_and_foreign_rows(tmp_path):
+def test_resume_drops_and_reports_duplicate_and_foreign_rows(tmp_path, capsys):
     run_cli(*KAC_ONLY, "--out", tmp_path)
     runs_csv = tmp_path / "cartpole_runs.csv"
     clean = runs_csv.read_text()
@@ -63,10 +62,10 @@ def test_resume_drops_and_reports_duplicate_and_foreign_rows(tmp_path):
     other_seed[2] = "12345"                                       # a run of another --seed
     runs_csv.write_text("\n".join([header, rows[0], rows[0], foreign_run, rows[2],
                                    ",".join(other_seed)]) + "\n")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        run_cli(*KAC_ONLY, "--out", tmp_path)
-    messages = " ".join(str(w.message) for w in caught)
+    capsys.readouterr()
+    run_cli(*KAC_ONLY, "--out", tmp_path)
+    messages = capsys.readouterr().err  # kac-bench prints warnings as "kac-bench: warning: ..."
+    assert "kac-bench: warning: " in messages
     assert "not part of this protocol" in messages and "duplicated" in messages
     again = without_wall(read(tmp_path, "cartpole_runs.csv"))  # run 1 ran again, the rest kept
     pd.testing.assert_frame_equal(again, without_wall(pd.read_csv(io.StringIO(clean))))

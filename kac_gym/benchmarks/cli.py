@@ -128,9 +128,10 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     p.set_defaults(handler=_lazy("kac_gym.benchmarks.energy", "energy_command"), parser=p)
 
     p = sub.add_parser("play", help="evaluate a saved agent on an env; render it or record a video")
-    from kac_gym.benchmarks.play import add_arguments as add_play_arguments
+    if command in (None, "play"):  # its module only when it can run (a table command loads its route)
+        from kac_gym.benchmarks.play import add_arguments as add_play_arguments
 
-    add_play_arguments(p)
+        add_play_arguments(p)
     p.set_defaults(handler=_lazy("kac_gym.benchmarks.play", "play_command"), parser=p)
 
     p = sub.add_parser("plot", help="regenerate the plots of an output folder from its CSVs")
