@@ -50,6 +50,13 @@ def _add_run_options(p: argparse.ArgumentParser, algos_default: str) -> None:
     p.add_argument("--env-arg", action="append", metavar="KEY=VALUE",
                    help="env constructor keyword argument (JSON value), repeatable")
     p.add_argument("--no-plots", action="store_true", help="do not write plots")
+    p.add_argument("--trajectories", action="store_true",
+                   help="cartpole, acrobot: also write one per-step trajectory CSV per algorithm "
+                        "(~1.5 MB each on the cart-pole) and its plot, from the runs this "
+                        "invocation runs")
+    p.add_argument("--save-model", action="store_true",
+                   help="cartpole, acrobot: save each run's trained agent as "
+                        "OUT/models/<table>_<algo>_run<k>.zip (see 'kac-bench play')")
     p.add_argument("--quiet", action="store_true", help="no progress bar, log lines only")
 
 
@@ -123,6 +130,13 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="log lines only")
     p.set_defaults(handler=_lazy("kac_gym.benchmarks.energy", "energy_command"), parser=p)
 
+    p = sub.add_parser("play", help="evaluate a saved agent on an env; render it or record a video")
+    if command in (None, "play"):  # its module only when it can run (a table command loads its route)
+        from kac_gym.benchmarks.play import add_arguments as add_play_arguments
+
+        add_play_arguments(p)
+    p.set_defaults(handler=_lazy("kac_gym.benchmarks.play", "play_command"), parser=p)
+
     p = sub.add_parser("plot", help="regenerate the plots of an output folder from its CSVs")
     p.add_argument("dir", help="output folder of a previous command")
     p.add_argument("--quiet", action="store_true", help="log lines only")
@@ -152,16 +166,25 @@ def run_table(protocol, args):
     """
     from kac_gym.atomic_write import write_frame_atomic
     from kac_gym.benchmarks import checks, execution, store
+    from kac_gym.benchmarks.text_table import wrap
 
     request = checks.check_table(args, protocol)
     table = protocol.plan(args, request)
+    if args.save_model:
+        if table.command not in ("cartpole", "acrobot"):
+            raise UsageError("--save-model: the cartpole and acrobot commands only (SB3 models: "
+                             "train them with SB3 itself)")
+        table.params["save_model"] = True
     out = request.out
     try:
         store.check_config(out, table.command, table.resume_protocol or table.protocol)
     except store.ConfigMismatch as exc:
         raise UsageError(str(exc)) from exc
     runtime = {"workers": args.workers, "backend": args.backend, "address": args.address}
-    store.record_config(out, table.command, table.protocol, runtime, with_sb3=table.with_sb3)
+    before = store.file_stamps(out)
+    resuming = store.has_config_entry(out, table.command)
+    if not resuming:  # a new table: its config.json entry comes before any of its results
+        store.record_config(out, table.command, table.protocol, runtime, with_sb3=table.with_sb3)
 
     jobs = execution.build_jobs(table.algos, table.runs, args.seed, table.protocol["agent_args"],
                                 table.protocol["env_args"])
@@ -171,7 +194,7 @@ def run_table(protocol, args):
         total = len(jobs)
     file_algos = table.file_algos or table.algos
     results = store.ResultsStore(out, table.spec, execution.protocol_run(
-        file_algos, table.protocol["runs"], args.seed))
+        file_algos, table.protocol["runs"], args.seed), trajectories=args.trajectories)
     try:
         done = results.open()
     except store.CsvHeaderMismatch as exc:
@@ -180,24 +203,39 @@ def run_table(protocol, args):
     done = {key for key in done if key[0] in ours and key[1] < table.runs}  # of these jobs
     if table.schedule is not None:
         done &= {job.key for job in jobs}
-    ran = execution.run_jobs(
-        jobs, total, table.task, table.params, done=done, record=results.record,
-        workers=args.workers, backend=args.backend, address=args.address,
-        progress=not args.quiet, desc=table.command,
-        warm_algos=table.algos if table.warm_algos is None else table.warm_algos,
-        warmup_params=table.warmup_params)
-    store.record_compile_times(out, table.command, ran.kernels)
+    if len(done) < total:
+        if resuming:  # this invocation adds runs: record it (a rerun that adds none writes nothing)
+            store.record_config(out, table.command, table.protocol, runtime,
+                                with_sb3=table.with_sb3)
+        ran = execution.run_jobs(
+            jobs, total, table.task, table.params, done=done, record=results.record,
+            workers=args.workers, backend=args.backend, address=args.address,
+            progress=not args.quiet, desc=table.command,
+            warm_algos=table.algos if table.warm_algos is None else table.warm_algos,
+            warmup_params=table.warmup_params)
+        store.record_compile_times(out, table.command, ran.kernels)
+    else:
+        logging.getLogger("kac_bench").info("%s: all %d runs are in %s; nothing to run",
+                                            table.command, total, out)
 
     runs, trials = results.finalize(file_algos)
     summary = table.summarize(runs, trials, file_algos)
     summary_path = results.path("summary")
-    write_frame_atomic(summary_path, summary)
-    print(f"\n{table.title}\n{table.format_table(summary)}\n")
+    write_frame_atomic(summary_path, summary, if_changed=True)
+    title = table.title(summary) if callable(table.title) else table.title
+    print(f"\n{wrap(title)}\n{table.format_table(summary)}\n")
     written = [results.path("runs"), results.path("trials"), summary_path,
                *(results.trajectory_path(algo) for algo in file_algos), out / "config.json"]
     if not args.no_plots and table.plot is not None:
         written += _plot_quietly(table.plot, out)
-    store.log_written(out, written)
+    store.log_written(out, written, before)
+    models = [p for p in sorted((out / store.MODELS_DIR).glob(f"{table.spec.prefix}_*.zip"))
+              if before.get(p) != (p.stat().st_mtime_ns, p.stat().st_size)]
+    if models:
+        logging.getLogger("kac_bench").info(
+            "saved %d trained agent%s in %s (e.g. %s); evaluate one with: kac-bench play MODEL "
+            "--env ENV_ID", len(models), "" if len(models) == 1 else "s", out / store.MODELS_DIR,
+            models[0].name)
     return summary
 
 
@@ -270,6 +308,17 @@ def _setup_logging() -> None:
     logger.setLevel(logging.INFO)
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning as one line on stderr, ``kac-bench: warning: ...`` (no source line).
+
+    Categories other than ``UserWarning`` are named, e.g.
+    ``kac-bench: warning (RuntimeWarning): ...``.
+    """
+    kind = "" if category is UserWarning else f" ({category.__name__})"
+    text = " ".join(str(message).split())  # one line
+    print(f"kac-bench: warning{kind}: {text}", file=sys.stderr if file is None else file)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``kac-bench`` console script."""
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -281,6 +330,8 @@ def main(argv: list[str] | None = None) -> int:
     _setup_logging()
     try:
         with contextlib.ExitStack() as args.cleanup:  # holds the --out lock until the end
+            args.cleanup.enter_context(warnings.catch_warnings())
+            warnings.showwarning = _show_warning
             args.handler(args)
     except UsageError as exc:
         args.parser.error(str(exc))   # prints usage + message, exits with code 2

@@ -4,7 +4,7 @@
   (successful runs); for acrobot ``acrobot_steps_per_success`` (steps of the
   successful trials).
 - ``<p>_learning_curve``: steps per trial against the trial index, median and
-  quartiles over runs. A run that stopped at its success counts as balancing
+  quartiles over runs (cart-pole: a logarithmic trial axis). A run that stopped at its success counts as balancing
   for the remaining trials (it would); a run that stopped otherwise drops out.
 - ``<p>_trajectory``: Fig. 5 / Fig. 7 style, one recorded trial per algorithm
   (cart-pole: angle and position; acrobot: theta1 and theta2) over time.
@@ -26,25 +26,45 @@ class MatplotlibMissing(ImportError):
     """matplotlib is not installed."""
 
 
+#: file metadata that would change at every save: SVG's date (its element ids are fixed by
+#: the ``svg.hashsalt`` set in :func:`pyplot`); PNG holds no date
+_STABLE_METADATA = {"svg": {"Date": None}, "png": {}}
+
+
 def pyplot():
-    """matplotlib.pyplot with the Agg backend, or ``MatplotlibMissing``."""
+    """matplotlib.pyplot with the Agg backend, or ``MatplotlibMissing``.
+
+    Sets ``svg.hashsalt`` so that an SVG's element ids depend on its content
+    only: the same data and matplotlib version give the same bytes.
+    """
     try:
         import matplotlib
     except ImportError as exc:
         raise MatplotlibMissing(
             'plots need matplotlib; run: pip install "kac-gym[plot]"') from exc
     matplotlib.use("Agg")
+    matplotlib.rcParams["svg.hashsalt"] = "kac-bench"
     import matplotlib.pyplot as plt
 
     return plt
 
 
 def save(fig, out: Path, name: str) -> list[Path]:
-    """Save ``fig`` as ``name`` in every format; close it."""
+    """Save ``fig`` as ``name`` in every format (atomically); close it.
+
+    A file that already holds the same bytes is not rewritten (a rerun of a
+    command leaves its plots, modification times included, as they were).
+    """
+    import io
+
+    from kac_gym.atomic_write import write_bytes_atomic
+
     paths = []
     for fmt in FORMATS:
         path = out / f"{name}.{fmt}"
-        fig.savefig(path, dpi=120, bbox_inches="tight")
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format=fmt, dpi=120, bbox_inches="tight", metadata=_STABLE_METADATA[fmt])
+        write_bytes_atomic(path, buffer.getvalue(), if_changed=True)
         paths.append(path)
     fig.get_figure().clf()
     return paths
@@ -104,15 +124,26 @@ def _curve_matrix(trials: pd.DataFrame, key: str, carry: dict) -> pd.DataFrame:
     return matrix
 
 
-def _learning_curve(plt, curves: dict, ylabel: str, title: str):
-    """Median and quartiles of steps per trial against the trial index."""
+def _learning_curve(plt, curves: dict, ylabel: str, title: str, log_x: bool = False):
+    """Median and quartiles of steps per trial against the trial index (1-based).
+
+    ``log_x``: a logarithmic trial axis (the cart-pole: most runs succeed in
+    the first ~200 of up to 2000 trials, and a linear axis squeezes them),
+    drawn at every trial up to 100 and at ~200 log-spaced trials beyond
+    (exact quantiles at those trials).
+    """
     fig, ax = plt.subplots(figsize=(7, 4))
     for algo, matrix in curves.items():
         q = matrix.quantile([0.25, 0.5, 0.75], axis=1).T
+        if log_x and len(q) > 300:  # every trial to 100, then ~200 log-spaced ones: a small SVG
+            keep = np.concatenate([np.arange(1, 101), np.geomspace(1, q.index.max(), 200).round()])
+            q = q.loc[q.index.isin(np.unique(keep))]
         line, = ax.plot(q.index, q[0.5], label=f"{algo} (median)")
         ax.fill_between(q.index, q[0.25], q[0.75], color=line.get_color(), alpha=0.2)
     ax.set_yscale("log")
-    ax.set_xlabel("trial")
+    if log_x:
+        ax.set_xscale("log")
+    ax.set_xlabel("trial (log scale)" if log_x else "trial")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
@@ -135,7 +166,7 @@ def _trials_plots(plt, out: Path, prefix: str, runs: pd.DataFrame, trials) -> li
                              runs.loc[runs["algo"] == algo, "success"].astype(bool)))
             curves[algo] = _curve_matrix(trials[trials["algo"] == algo], "run", carry)
         fig = _learning_curve(plt, curves, "steps per trial",
-                              f"{prefix}: steps per trial (median, quartiles over runs)")
+                              f"{prefix}: steps per trial (median, quartiles over runs)", log_x=True)
         files += save(fig, out, f"{prefix}_learning_curve")
     if prefix == "cartpole":
         files += _trajectory_plot(plt, out, prefix, algos, [

@@ -9,10 +9,14 @@ A folder ``--out DIR`` holds, for a protocol with file prefix ``p``:
   this file is the authority on which runs are done;
 - ``p_trials.csv``: per-trial rows, appended *before* the run's row, so a crash
   in between leaves trial rows of an unfinished run, which are dropped on resume;
-- ``p_trajectory_<algo>.csv``: one trajectory per algorithm, that of the
-  successful run with the lowest run index (the lowest run index if none
-  succeeded), so the choice does not depend on completion order;
-- ``p_summary.csv``, written by the command when the runs are done.
+- ``p_trajectory_<algo>.csv`` (table commands: with ``--trajectories`` only):
+  one trajectory per algorithm, that of the successful run with the lowest
+  run index (the lowest run index if none succeeded) among the runs run with
+  the flag, so the choice does not depend on completion order;
+- ``p_summary.csv``, written by the command when the runs are done;
+- ``models/p_<algo>_run<k>.zip`` (``--save-model``): the trained agent of
+  each run this invocation runs (written atomically before its run row;
+  ``kac-bench play`` evaluates and renders one).
 
 Every whole-file write goes through :mod:`kac_gym.atomic_write` (a reader or
 a crash never sees half a file); the CSV logs are append-only with fsync
@@ -44,7 +48,8 @@ from typing import TYPE_CHECKING
 import filelock
 import numpy as np
 
-from kac_gym.atomic_write import write_frame_atomic, write_json_atomic, write_text_atomic
+from kac_gym.atomic_write import (write_bytes_atomic, write_frame_atomic, write_json_atomic,
+                                  write_text_atomic)
 
 if TYPE_CHECKING:  # for annotations only: the store never calls into execution
     from kac_gym.benchmarks.execution import RunResult
@@ -83,13 +88,37 @@ def locked_out_dir(out: Path):
         lock.release()
 
 
-def log_written(out: Path, paths) -> None:
-    """Log one line naming every file of ``paths`` that exists, relative to the folder ``out``."""
+def file_stamps(out: Path) -> dict[Path, tuple[int, int]]:
+    """(modification time in ns, size) of every file in the folder ``out`` and below."""
+    stamps = {}
+    for path in Path(out).rglob("*"):
+        with contextlib.suppress(OSError):
+            st = path.stat()
+            if path.is_file():
+                stamps[path] = (st.st_mtime_ns, st.st_size)
+    return stamps
+
+
+def log_written(out: Path, paths, before: dict | None = None) -> None:
+    """Log one line naming every file of ``paths`` that exists, relative to the folder ``out``.
+
+    With ``before`` (:func:`file_stamps` of the folder at the start), only
+    the files written since are named, and the unchanged ones counted.
+    """
     out = Path(out)
-    names = [str(Path(p).relative_to(out)) if Path(p).is_relative_to(out) else str(p)
-             for p in paths if Path(p).exists()]
-    log.info("wrote %d file%s in %s: %s", len(names), "" if len(names) == 1 else "s",
-             out, ", ".join(names))
+    existing = [Path(p) for p in dict.fromkeys(paths) if Path(p).exists()]
+    unchanged = []
+    if before is not None:
+        now = {p: (p.stat().st_mtime_ns, p.stat().st_size) for p in existing}
+        unchanged = [p for p in existing if before.get(p) == now[p]]
+        existing = [p for p in existing if before.get(p) != now[p]]
+    names = [str(p.relative_to(out)) if p.is_relative_to(out) else str(p) for p in existing]
+    tail = f" ({len(unchanged)} unchanged)" if unchanged else ""
+    if not names:
+        log.info("wrote no files in %s%s", out, tail)
+        return
+    log.info("wrote %d file%s in %s%s: %s", len(names), "" if len(names) == 1 else "s",
+             out, tail, ", ".join(names))
 
 
 # ----------------------------------------------------------------------------- config.json
@@ -169,7 +198,10 @@ def compare_protocols(stored: dict, wanted: dict) -> list[str]:
 
 
 #: files and folders that are results: a folder holding one needs its config.json
-RESULT_PATTERNS = ("*_runs.csv", "*_trials.csv", "*_summary.csv", "*_trajectory_*.csv", "cells")
+RESULT_PATTERNS = ("*_runs.csv", "*_trials.csv", "*_summary.csv", "*_trajectory_*.csv", "cells",
+                   "models")
+#: the folder of ``--save-model``'s files, ``models/<prefix>_<algo>_run<k>.zip``
+MODELS_DIR = "models"
 
 
 def load_config(out_dir: Path) -> dict:
@@ -201,6 +233,11 @@ def load_config(out_dir: Path) -> dict:
     if not valid:
         raise ConfigMismatch(f"{path} was not written by this kac-bench; use another --out")
     return config
+
+
+def has_config_entry(out_dir: Path, command: str) -> bool:
+    """Whether the folder's config.json already has an entry for ``command``."""
+    return command in load_config(out_dir)["commands"]
 
 
 def check_config(out_dir: Path, command: str, protocol: dict) -> None:
@@ -375,10 +412,17 @@ class ResultsStore:
     """Appends results of one protocol to its files and resumes from them."""
 
     def __init__(self, out_dir: Path, spec: OutputSpec,
-                 valid_run: Callable[[str, int, str], bool] | None = None):
-        """``valid_run(algo, run, seed_text)`` says whether a stored run row belongs to the protocol."""
+                 valid_run: Callable[[str, int, str], bool] | None = None,
+                 trajectories: bool = True):
+        """``valid_run(algo, run, seed_text)`` says whether a stored run row belongs to the protocol.
+
+        ``trajectories``: whether to write the trajectory CSVs (``kac-bench
+        --trajectories``; they are the bulk of a folder: ~1.5 MB per
+        algorithm on the cart-pole).
+        """
         self.out_dir = Path(out_dir)
         self.spec = spec
+        self.trajectories = trajectories
         self.valid_run = valid_run
         self.runs_log = CsvLog(self.path("runs"), spec.run_columns)
         self.trials_log = CsvLog(self.path("trials"), spec.trial_columns)
@@ -389,6 +433,10 @@ class ResultsStore:
     def path(self, kind: str) -> Path:
         """Path of ``<prefix>_<kind>.csv``."""
         return self.out_dir / f"{self.spec.prefix}_{kind}.csv"
+
+    def model_path(self, algo: str, run: int) -> Path:
+        """Path of the trained agent of run ``run`` of ``algo`` (``--save-model``)."""
+        return self.out_dir / MODELS_DIR / f"{self.spec.prefix}_{algo}_run{run}.zip"
 
     def trajectory_path(self, algo: str) -> Path:
         """Path of the trajectory CSV of ``algo``."""
@@ -467,8 +515,12 @@ class ResultsStore:
         trial_rows = self._trial_rows(result)
         self.trials_log.append(trial_rows)
         self._trials.extend(trial_rows)
-        if result.trajectory is not None and self.spec.state_columns:
+        if result.trajectory is not None and self.spec.state_columns and self.trajectories:
             self._maybe_write_trajectory(result)
+        if result.model is not None:  # before the run row: a finished run has its model
+            path = self.model_path(job.algo, job.run)
+            path.parent.mkdir(exist_ok=True)
+            write_bytes_atomic(path, result.model)
         row = {"algo": job.algo, "run": job.run, "seed": job.seed, **result.row}
         run_row = [_format_value(row[c]) for c in self.spec.run_columns]
         self.runs_log.append([run_row])

@@ -1,4 +1,4 @@
-"""Acrobot protocol of Table III (SPEC section 5): ``kac-bench acrobot``.
+"""Acrobot protocol of Table III (the paper's section IV.B; ``docs/results.md``): ``kac-bench acrobot``.
 
 Per seed, one agent learns over ``trials`` consecutive trials of at most
 ``max_steps`` steps, each from rest; per trial: reached the goal, steps.
@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from kac_gym.benchmarks.execution import (Job, RunResult, TableRun, Trajectory, make_env,
+from kac_gym.benchmarks.execution import (Job, RunResult, TableRun, Trajectory, make_env, saved_model,
                                           padded_actions, step_seconds)
 from kac_gym.benchmarks.store import OutputSpec
 
@@ -45,7 +45,8 @@ def run_acrobot(job: Job, params: dict) -> RunResult:
            "env_steps": int(res.env_steps), "wall_s": round(wall_s, 6)}
     trials_data = {"trial": np.arange(1, len(steps) + 1), "success": success, "steps": steps}
     return RunResult(job=job, row=row, trials=trials_data, compile_s=res.compile_s,
-                     trajectory=_trajectory(res, success, step_seconds("acrobot", env)))
+                     trajectory=_trajectory(res, success, step_seconds("acrobot", env)),
+                     model=saved_model(agent, params))
 
 
 def _trajectory(res, success: np.ndarray, dt: float) -> Trajectory | None:
@@ -143,6 +144,7 @@ def format_steps_table(summary, paper: dict | None) -> str:
 
     from kac_gym.benchmarks.statistics import number_text as _num
     from kac_gym.benchmarks.statistics import paper_cells
+    from kac_gym.benchmarks.text_table import fit_table
 
     rows = []
     for s in summary.to_dict("records"):
@@ -155,4 +157,4 @@ def format_steps_table(summary, paper: dict | None) -> str:
             "seeds": s["seeds"],
             **paper_cells(s["algo"], paper),
         })
-    return pd.DataFrame(rows).to_string(index=False)
+    return fit_table(pd.DataFrame(rows))

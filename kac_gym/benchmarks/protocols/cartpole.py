@@ -1,4 +1,4 @@
-"""Cart-pole protocol of Table II (SPEC section 5): ``kac-bench cartpole``.
+"""Cart-pole protocol of Table II (the paper's section IV.A; ``docs/results.md``): ``kac-bench cartpole``.
 
 R independent runs, each a fresh agent seeded from (base seed, run index), at
 most ``max_trials`` trials; a run succeeds at the first trial that lasts
@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from kac_gym.benchmarks.execution import (Job, RunResult, TableRun, Trajectory, make_env,
+from kac_gym.benchmarks.execution import (Job, RunResult, TableRun, Trajectory, make_env, saved_model,
                                           padded_actions, step_seconds)
 from kac_gym.benchmarks.store import OutputSpec
 
@@ -48,7 +48,8 @@ def run_cartpole(job: Job, params: dict) -> RunResult:
            "wall_s": round(wall_s, 6)}
     trials_data = {"trial": np.arange(1, len(steps) + 1), "steps": steps}
     return RunResult(job=job, row=row, trials=trials_data, compile_s=res.compile_s,
-                     trajectory=_trajectory(res, trials, success, step_seconds("cartpole", env)))
+                     trajectory=_trajectory(res, trials, success, step_seconds("cartpole", env)),
+                     model=saved_model(agent, params))
 
 
 def _trajectory(res, trial: int, success: bool, dt: float) -> Trajectory | None:
@@ -152,6 +153,7 @@ def format_trials_table(summary, paper: dict | None) -> str:
 
     from kac_gym.benchmarks.statistics import number_text as _num
     from kac_gym.benchmarks.statistics import paper_cells
+    from kac_gym.benchmarks.text_table import fit_table
 
     rows = []
     for s in summary.to_dict("records"):
@@ -164,4 +166,4 @@ def format_trials_table(summary, paper: dict | None) -> str:
             "median": _num(s["median_trials"], 1),
         }
         rows.append({**row, **paper_cells(s["algo"], paper)})
-    return pd.DataFrame(rows).to_string(index=False)
+    return fit_table(pd.DataFrame(rows))
