@@ -133,3 +133,12 @@ def test_a_complete_folder_of_another_commit_still_resumes(tmp_path):
     config["commands"]["sweep"]["git"]["commit"] = "e" * 40
     (out / "config.json").write_text(json.dumps(config))
     assert run_cli("sweep", path, "--out", out, "--quiet", "--no-plots", "--workers", 1) == 0
+
+
+def test_table_commands_give_the_controls_only_the_common_args_they_take():
+    from kac_gym.benchmarks.execution import kwargs_for
+
+    args = {"*": {"preset": "paper", "lam": 0.9}, "kac": {"beta": 1.0}, "random": {}}
+    assert kwargs_for("random", args) == {}
+    assert kwargs_for("frozen", args) == {"preset": "paper"}  # frozen fixes lam
+    assert kwargs_for("kac", args) == {"preset": "paper", "lam": 0.9, "beta": 1.0}

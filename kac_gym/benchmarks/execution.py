@@ -120,8 +120,21 @@ def run_seed(base_seed: int, run_index: int) -> int:
 
 
 def kwargs_for(algo: str, agent_args: dict) -> dict:
-    """Keyword arguments of ``algo``: the common ones (``"*"``), then its own."""
-    return {**agent_args.get("*", {}), **agent_args.get(algo, {})}
+    """Keyword arguments of ``algo``: the common ones (``"*"``), then its own.
+
+    The no-learning controls take the common ones they accept and ignore the
+    rest, as in sweeps: ``random`` none, ``frozen`` all but the ones it fixes
+    (``FrozenAgent.fixed_hyperparameters``); arguments given for the control
+    itself (``random:KEY=...``) are passed as they are.
+    """
+    common = dict(agent_args.get("*", {}))
+    if algo == "random":
+        common = {}
+    elif algo == "frozen":
+        from kac_gym.agents import FrozenAgent
+
+        common = {k: v for k, v in common.items() if k not in FrozenAgent.fixed_hyperparameters}
+    return {**common, **agent_args.get(algo, {})}
 
 
 def build_jobs(algos: list[str], runs: int, base_seed: int, agent_args: dict,
