@@ -5,7 +5,7 @@ import warnings
 import numpy as np
 import pytest
 
-from kac_gym.agents.actor import (
+from kac_gym.agents.kernels.actor import (
     actor_update,
     actor_update_reference,
     exploration_sigma,
@@ -72,7 +72,7 @@ def test_linear_output_counts_repeated_cells():
 
 
 def test_actor_update_skips_when_sigma_underflows():
-    from kac_gym.agents.actor import actor_update, actor_update_reference, exploration_sigma
+    from kac_gym.agents.kernels.actor import actor_update, actor_update_reference, exploration_sigma
 
     sigma = exploration_sigma(2000.0, 0.4, 0.5)  # k2 V = 1000: exp overflows, sigma -> 0
     assert sigma == 0.0

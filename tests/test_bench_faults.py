@@ -90,6 +90,7 @@ def test_huge_runs_is_a_usage_error(tmp_path, capsys):
 
 # ----------------------------------------------------------------------------- item 3
 
+@pytest.mark.slow
 def test_first_sigint_exits_within_seconds(tmp_path):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
     proc = subprocess.Popen(

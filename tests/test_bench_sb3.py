@@ -6,6 +6,8 @@ from bench_helpers import read, run_cli
 
 pytest.importorskip("stable_baselines3")
 
+pytestmark = pytest.mark.slow  # SB3 training runs (CI runs them; deselect with -m "not slow")
+
 from kac_gym.benchmarks.protocols.sb3 import RUN_COLUMNS as SB3_RUNS  # noqa: E402
 
 
@@ -35,7 +37,7 @@ def test_throughput_table(tmp_path):
     table = read(tmp_path, "throughput.csv")
     assert list(table.columns) == ["algo", "path", "steps", "repeats", "wall_s", "steps_per_s",
                                    "median_steps_per_s", "vs_fastest", "vs_sb3", "vs_numpy"]
-    assert list(table["path"]) == ["compiled", "gymnasium", "sb3", "sb3", "numpy"]
+    assert list(table["path"]) == ["compiled", "compiled-acrobot", "gymnasium", "sb3", "sb3", "numpy"]
     assert table.loc[table["path"] == "numpy", "vs_numpy"].tolist() == [1.0]
     assert (table["repeats"] == 2).all()
     # the best repeat is at least as fast as the median one

@@ -8,6 +8,8 @@ from bench_helpers import read, run_cli
 
 from kac_gym.benchmarks.protocols.sb3 import RUN_COLUMNS, TRIAL_COLUMNS
 
+pytestmark = pytest.mark.slow  # SB3 training runs (CI runs them; deselect with -m "not slow")
+
 TIMING = ["wall_s", "cpu_s", "steps_per_s", "success_wall_s", "success_cpu_s"]
 BUDGET, MAX_STEPS = 1500, 100
 

@@ -92,6 +92,7 @@ def test_one_atomic_writer():
     assert offenders == []
 
 
+@pytest.mark.slow
 def test_cartpole_command_loads_only_its_route(tmp_path):
     """``kac-bench cartpole`` (plots included) imports exactly the 7 route modules of kac_gym.benchmarks."""
     pytest.importorskip("matplotlib")
@@ -155,3 +156,103 @@ def test_a_new_protocol_is_one_module_plus_its_registration(tmp_path, monkeypatc
     assert (tmp_path / "toy_runs.csv").read_text() == before
     assert "no kac-bench CSVs to plot" in usage_error(capsys, "plot", tmp_path, "--quiet")
     assert toy_protocol.PLOT_CALLS == [tmp_path]    # kac-bench plot asked the new protocol too
+
+
+# ----------------------------------------------------------------------------- kernels and import rules
+
+PACKAGE = ROOT / "kac_gym"
+
+
+def _package_modules() -> dict[str, Path]:
+    """Every ``kac_gym`` module (dotted name) -> file."""
+    found = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        parts = list(path.relative_to(ROOT).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        found[".".join(parts)] = path
+    return found
+
+
+def _package_imports(path: Path) -> set[str]:
+    """The ``kac_gym`` modules / names a file imports, at any depth (dotted, as written)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("kac_gym"):
+            names.add(node.module)
+        elif isinstance(node, ast.Import):
+            names |= {a.name for a in node.names if a.name.startswith("kac_gym")}
+    return names
+
+
+def _documented_import_rules() -> dict[str, list[str]]:
+    """docs/ARCHITECTURE.md's table "Import rules": a layer's modules -> the prefixes they may import."""
+    text = (ROOT / "docs" / "ARCHITECTURE.md").read_text(encoding="utf-8")
+    table = text.split("## Import rules", 1)[1].split("\n\n", 2)[1]
+    rules = {}
+    for line in table.splitlines()[2:]:
+        layer, allowed = (cell.strip() for cell in line.strip("|").split("|"))
+        targets = [] if allowed.startswith("nothing") else re.findall(r"`([\w./]+)`", allowed.split(";")[0])
+        for name in re.findall(r"`([\w./]+)`", layer):
+            rules[name] = ["kac_gym." + t.strip("/").replace("/", ".").removesuffix(".py") for t in targets]
+    return rules
+
+
+def _layer_of(module: str, rules) -> str | None:
+    """The most specific documented layer holding ``module``."""
+    best = None
+    for layer in rules:
+        prefix = ("kac_gym." + layer.strip("/").replace("/", ".").removesuffix(".py")).removesuffix(".__init__")
+        if module == prefix or module.startswith(prefix + "."):
+            if best is None or len(layer) > len(best):
+                best = layer
+    return best
+
+
+def test_import_rules_of_the_architecture_doc_hold():
+    """Every module's kac_gym imports are allowed by the layer table of docs/ARCHITECTURE.md."""
+    rules = _documented_import_rules()
+    assert {"jit.py", "envs/", "agents/kernels/", "agents/loops/", "agents/api/", "agents/__init__.py"} <= set(rules)
+    layered = [m for m in _package_modules() if _layer_of(m, rules) is not None]
+    assert len(layered) >= len(_package_modules()) - len([m for m in _package_modules()
+                                                          if m.startswith("kac_gym.benchmarks")]) - 1
+    broken = []
+    for module, path in _package_modules().items():
+        layer = _layer_of(module, rules)
+        if layer is None or layer == "benchmarks/":
+            continue
+        for imported in _package_imports(path):
+            allowed = rules[layer]
+            if imported != "kac_gym" and not any(imported == a or imported.startswith(a + ".")
+                                                 for a in allowed):
+                broken.append(f"{module} ({layer}) imports {imported}")
+            if imported.startswith("kac_gym.benchmarks"):
+                broken.append(f"{module} imports the benchmarks")
+    assert broken == []
+
+
+def test_every_compiled_function_goes_through_jit_kernel():
+    """No bare numba.njit in agents/ or envs/; every compiled function there has kernel()'s options."""
+    import importlib
+
+    import numba
+
+    bare = []
+    for folder in ("agents", "envs"):
+        for path in (PACKAGE / folder).rglob("*.py"):
+            text = path.read_text(encoding="utf-8")
+            if re.search(r"\bnjit\b|numba\.jit\b|@jit\b|from numba import", text):
+                bare.append(str(path.relative_to(ROOT)))
+    assert bare == []
+    checked = 0
+    for module, _ in _package_modules().items():
+        if not module.startswith(("kac_gym.agents", "kac_gym.envs")):
+            continue
+        for name, obj in vars(importlib.import_module(module)).items():
+            if isinstance(obj, numba.core.registry.CPUDispatcher):
+                options = obj.targetoptions
+                assert options["_nrt"] is False and options["error_model"] == "numpy", f"{module}.{name}"
+                assert type(obj._cache).__name__ != "NullCache", f"{module}.{name} is not cached"
+                checked += 1
+    assert checked > 30

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from kac_gym.agents.cmac import (
+from kac_gym.agents.kernels.cmac import (
     CMAC,
     HASH_HASH,
     HASH_MIXED_RADIX,
@@ -201,7 +201,7 @@ def test_kernel_equals_reference_for_unusual_sizes(hashing, M, N, n):
 @pytest.mark.parametrize("hashing", MODES)
 def test_pair_kernel_equals_two_cmacs(hashing, tilings):
     """cmac_active_cells_pair (shared tiles) == two cmac_active_cells calls == reference."""
-    from kac_gym.agents.cmac import (
+    from kac_gym.agents.kernels.cmac import (
         cmac_active_cells_pair,
         cmac_active_cells_pair_reference,
         cmac_address_constant,
@@ -212,12 +212,12 @@ def test_pair_kernel_equals_two_cmacs(hashing, tilings):
     offsets = uniform_offsets(C, 4) if tilings == "uniform" else asymmetric_offsets(C, 4)
     mode = HASHING_MODES[hashing]
     N_a, N_c = (80, 30) if hashing != "none" else (C * (M + 1) ** 4,) * 2
-    K_a, K_c = cmac_address_constant(M, 4, N_a, mode), cmac_address_constant(M, 4, N_c, mode)
+    addr_const_a, addr_const_c = cmac_address_constant(M, 4, N_a, mode), cmac_address_constant(M, 4, N_c, mode)
     out_a, out_c = np.empty(C, dtype=np.int64), np.empty(C, dtype=np.int64)
     ref_a, ref_c = np.empty(C, dtype=np.int64), np.empty(C, dtype=np.int64)
     for obs in _random_obs(rng, 300):
-        cmac_active_cells_pair(obs, LOW, HIGH, offsets, M, N_a, N_c, mode, K_a, K_c, out_a, out_c)
-        cmac_active_cells_pair_reference(obs, LOW, HIGH, offsets, M, N_a, N_c, mode, K_a, K_c, ref_a, ref_c)
+        cmac_active_cells_pair(obs, LOW, HIGH, offsets, M, N_a, N_c, mode, addr_const_a, addr_const_c, out_a, out_c)
+        cmac_active_cells_pair_reference(obs, LOW, HIGH, offsets, M, N_a, N_c, mode, addr_const_a, addr_const_c, ref_a, ref_c)
         np.testing.assert_array_equal(out_a, ref_a)
         np.testing.assert_array_equal(out_c, ref_c)
         np.testing.assert_array_equal(out_a, _cells(obs, LOW, HIGH, offsets, M, N_a, mode))
@@ -227,7 +227,7 @@ def test_pair_kernel_equals_two_cmacs(hashing, tilings):
 @pytest.mark.parametrize("hashing", MODES)
 @pytest.mark.parametrize(("M", "N", "n"), [(50, 7, 3), (7, 2**40 + 3, 4), (3, 1, 2), (9, 97, 12)])
 def test_address_constant(hashing, M, N, n):
-    from kac_gym.agents.cmac import cmac_address_constant
+    from kac_gym.agents.kernels.cmac import cmac_address_constant
 
     mode = HASHING_MODES[hashing]
     expected = {"paper": sum(M**i for i in range(n)) % N, "mixed_radix": (M + 1) ** n % N}.get(hashing, 0)

@@ -14,7 +14,9 @@ import pytest
 import kac_gym  # noqa: F401
 from bench_helpers import TINY_CARTPOLE, run_cli
 from kac_gym.agents import make_agent
-from kac_gym.agents import agent_step, cmac, fused_loop
+from kac_gym.agents.kernels import cmac
+from kac_gym.agents.loops import fused_loop
+from kac_gym.agents.loops import step as agent_step
 from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.benchmarks.execution import Job, RunResult
 from kac_gym.benchmarks.execution import _first_job_of_each
@@ -33,6 +35,7 @@ def test_one_loop_per_critic_kind_with_one_signature(algo, kind):
     assert first.compile_s == 0.0  # ran in this process before: nothing to compile or load
 
 
+@pytest.mark.slow
 def test_shared_kernels_have_one_signature_across_paths(tmp_path):
     """From an empty cache, learn(), learn_trials and predict compile each shared kernel once (same types).
 

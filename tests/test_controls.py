@@ -6,7 +6,7 @@ import pytest
 
 import kac_gym  # noqa: F401
 from kac_gym.agents import CONTROLS, FrozenAgent, RandomAgent, make_agent
-from kac_gym.agents.actor import exploration_sigma_reference
+from kac_gym.agents.kernels.actor import exploration_sigma_reference
 
 
 def test_make_agent_knows_the_controls():

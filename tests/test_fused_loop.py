@@ -96,7 +96,7 @@ def test_divergence_is_reported():
 
 @pytest.mark.parametrize("rows, cols", [(30, 32), (80, 80), (1, 8), (7, 16)])
 def test_aligned_scratch_is_zero_and_on_a_cache_line(rows, cols):
-    from kac_gym.agents.fused_loop import aligned_zeros
+    from kac_gym.agents.loops.fused_loop import aligned_zeros
 
     for _ in range(5):  # several allocations: NumPy's own alignment varies
         a = aligned_zeros(rows, cols)

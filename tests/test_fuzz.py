@@ -2,11 +2,13 @@
 arguments and CLI options give a documented error or a correct result, never a crash, a hang or a
 non-finite output.
 
-Each property runs twice: a small corpus in every test run and a larger one behind the ``slow``
-marker (``FAST`` / ``SLOW`` examples per property below).
+Each property is one test; the Hypothesis profile sets its corpus (``EXAMPLES``: fast, large):
+``large`` by default (CI), ``fast`` with ``-m "not slow"`` or ``KAC_FUZZ_PROFILE=fast``
+(``tests/conftest.py``).
 """
 
 import functools
+import os
 import io
 import json
 import math
@@ -16,7 +18,7 @@ import zipfile
 import gymnasium as gym
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import kac_gym  # noqa: F401
@@ -24,16 +26,17 @@ from kac_gym.agents import ACAgent, BaseAgent, CorruptModelError, FastAHCAgent, 
 from bench_helpers import run_cli
 from model_files import build_zip, saved_members
 
-#: examples per property: (fast corpus, slow corpus)
+#: examples per property: (fast profile, large profile)
 EXAMPLES = {"model_bytes": (300, 3000), "model_json": (200, 2000), "actions": (300, 3000),
             "states": (300, 3000), "constructor": (120, 1200), "cli": (25, 150)}
 #: seconds one example may take (a hang fails the test instead of running on)
 EXAMPLE_SECONDS = 20.0
 
 
-def _settings(name: str, slow: bool):
-    return settings(max_examples=EXAMPLES[name][slow], derandomize=True, deadline=None,
-                    database=None, suppress_health_check=list(HealthCheck))
+def _settings(name: str):
+    """The property's corpus under the active profile (derandomized, no deadline: tests/conftest.py)."""
+    large = os.environ.get("KAC_FUZZ_PROFILE", "large") == "large"
+    return settings(max_examples=EXAMPLES[name][large])
 
 
 def _timed(fn, *args):
@@ -103,17 +106,11 @@ _model_bytes_args = dict(algo=st.sampled_from(["kac", "fast-ahc", "ac"]), stored
                          mutations=st.lists(_mutation, min_size=1, max_size=4))
 
 
-@_settings("model_bytes", slow=False)
+@_settings("model_bytes")
 @given(**_model_bytes_args)
 def test_fuzz_model_file_bytes(algo, stored, mutations):
     _model_bytes_property(algo, stored, mutations)
 
-
-@pytest.mark.slow
-@_settings("model_bytes", slow=True)
-@given(**_model_bytes_args)
-def test_fuzz_model_file_bytes_large(algo, stored, mutations):
-    _model_bytes_property(algo, stored, mutations)
 
 
 _json_value = st.recursive(
@@ -151,17 +148,11 @@ _model_json_args = dict(algo=st.sampled_from(["kac", "fast-ahc", "ac"]),
                         edits=st.lists(_edit, min_size=1, max_size=3))
 
 
-@_settings("model_json", slow=False)
+@_settings("model_json")
 @given(**_model_json_args)
 def test_fuzz_model_file_fields(algo, edits):
     _model_json_property(algo, edits)
 
-
-@pytest.mark.slow
-@_settings("model_json", slow=True)
-@given(**_model_json_args)
-def test_fuzz_model_file_fields_large(algo, edits):
-    _model_json_property(algo, edits)
 
 
 # ----------------------------------------------------------------------------- env actions
@@ -186,17 +177,11 @@ def _action_property(env_id, action):
     assert np.all(np.isfinite(obs)) and math.isfinite(reward)
 
 
-@_settings("actions", slow=False)
+@_settings("actions")
 @given(env_id=st.sampled_from(["KACCartPole-v0", "KACAcrobot-v0"]), action=_any_action)
 def test_fuzz_env_actions(env_id, action):
     _action_property(env_id, action)
 
-
-@pytest.mark.slow
-@_settings("actions", slow=True)
-@given(env_id=st.sampled_from(["KACCartPole-v0", "KACAcrobot-v0"]), action=_any_action)
-def test_fuzz_env_actions_large(env_id, action):
-    _action_property(env_id, action)
 
 
 # ----------------------------------------------------------------------------- env states
@@ -224,17 +209,11 @@ _state_args = dict(env_id=st.sampled_from(["KACCartPole-v0", "KACAcrobot-v0"]),
                    action=st.floats(-1.0, 1.0), steps=st.integers(1, 5))
 
 
-@_settings("states", slow=False)
+@_settings("states")
 @given(**_state_args)
 def test_fuzz_env_states(env_id, state, action, steps):
     _state_property(env_id, state, action, steps)
 
-
-@pytest.mark.slow
-@_settings("states", slow=True)
-@given(**_state_args)
-def test_fuzz_env_states_large(env_id, state, action, steps):
-    _state_property(env_id, state, action, steps)
 
 
 # ----------------------------------------------------------------------------- constructor
@@ -281,18 +260,11 @@ def _agent_case(draw):
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
-@_settings("constructor", slow=False)
+@_settings("constructor")
 @given(case=_agent_case())
 def test_fuzz_constructor_arguments(case):
     _constructor_property(*case)
 
-
-@pytest.mark.slow
-@pytest.mark.filterwarnings("ignore::RuntimeWarning")
-@_settings("constructor", slow=True)
-@given(case=_agent_case())
-def test_fuzz_constructor_arguments_large(case):
-    _constructor_property(*case)
 
 
 # ----------------------------------------------------------------------------- CLI options
@@ -328,15 +300,8 @@ def _cli_property(tmp_path_factory, case, capsys):
 
 
 @pytest.mark.filterwarnings("ignore")
-@_settings("cli", slow=False)
+@_settings("cli")
 @given(case=_cli_case)
 def test_fuzz_cli_options(tmp_path_factory, case, capsys):
     _cli_property(tmp_path_factory, case, capsys)
 
-
-@pytest.mark.slow
-@pytest.mark.filterwarnings("ignore")
-@_settings("cli", slow=True)
-@given(case=_cli_case)
-def test_fuzz_cli_options_large(tmp_path_factory, case, capsys):
-    _cli_property(tmp_path_factory, case, capsys)

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from kac_gym import ACAgent, FastAHCAgent, KACAgent
-from kac_gym.agents.generic_preset import FULL_P_MAX_CELLS, GENERIC_PRESET
-from kac_gym.agents.actor import act, actor_update
+from kac_gym.agents.api.generic_preset import FULL_P_MAX_CELLS, GENERIC_PRESET
+from kac_gym.agents.kernels.actor import act, actor_update
 from kac_gym.agents.critic_kind import CriticKind
-from kac_gym.agents.td_error import scaled_td_error, scaled_td_error_reference
+from kac_gym.agents.kernels.td_error import scaled_td_error, scaled_td_error_reference
 
 
 def _update(w, idx, delta, a_noisy, a_mean, sigma, alpha, clip):

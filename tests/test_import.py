@@ -60,3 +60,16 @@ def test_reimport_does_not_register_twice():
         importlib.reload(kac_gym.envs)
     assert not [r for r in records if "registry" in str(r.message) or "Overriding" in str(r.message)]
     assert gym.spec("KACCartPole-v0").max_episode_steps == 12000
+
+
+def test_old_flat_module_paths_still_import():
+    """kac_gym.agents.<module> of the flat layout is the module at its new place (kernels / loops / api)."""
+    import kac_gym
+    from kac_gym.agents import MOVED_MODULES
+
+    for old, new in MOVED_MODULES.items():
+        assert importlib.import_module(f"kac_gym.agents.{old}") is importlib.import_module(f"kac_gym.agents.{new}")
+    from kac_gym.agents.cmac import CMAC  # noqa: F401  the import a user wrote
+    from kac_gym.agents.kac import KACAgent
+
+    assert KACAgent is kac_gym.KACAgent

@@ -6,8 +6,8 @@ import numba
 import numpy as np
 import pytest
 
-from kac_gym.agents.cmac import HASH_PAPER, cmac_active_cells, uniform_offsets
-from kac_gym.agents.kalman_critic import (
+from kac_gym.agents.kernels.cmac import HASH_PAPER, cmac_active_cells, uniform_offsets
+from kac_gym.agents.kernels.kalman_critic import (
     diagonal_kalman_td_update,
     diagonal_kalman_td_update_reference,
     kalman_td_update,

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from kac_gym.agents.traces import trace_support
+from kac_gym.agents.kernels.traces import trace_support
 
-from kac_gym.agents.kalman_critic import diagonal_kalman_td_update, kalman_td_update
-from kac_gym.agents.kalman_lambda_critic import (
+from kac_gym.agents.kernels.kalman_critic import diagonal_kalman_td_update, kalman_td_update
+from kac_gym.agents.kernels.kalman_lambda_critic import (
     diagonal_kalman_lambda_td_update,
     diagonal_kalman_lambda_td_update_reference,
     kalman_lambda_td_update,

@@ -14,12 +14,12 @@ import inspect
 import numpy as np
 import pytest
 
-from kac_gym.agents import actor, cmac, kalman_critic, kalman_lambda_critic, residual_td_critic
-from kac_gym.agents import rls_td_critic, td_critic, td_error, traces
+from kac_gym.agents.kernels import (actor, cmac, kalman_critic, kalman_lambda_critic, residual_td_critic,
+                                    rls_td_critic, sparse_dphi, td_critic, td_error, traces)
 
 N, C = 24, 4
 KERNEL_MODULES = [actor, cmac, kalman_critic, kalman_lambda_critic, residual_td_critic, rls_td_critic,
-                  td_critic, td_error, traces]
+                  sparse_dphi, td_critic, td_error, traces]
 #: kernels that are pieces of another kernel's equation (tested through it) or plain arithmetic
 HELPERS = {"clip_scalar", "env_action", "cmac_address_constant", "cmac_tile_codes", "cmac_cells_from_codes",
            "diagonal_kalman_entry"}
@@ -42,6 +42,16 @@ def _trace(rng, n=N):
     e = rng.standard_normal(n)
     e[:3] = [1e-25, 0.0, -1e-19]  # below, at and above the floor after decay
     return e
+
+
+def case_dphi_rows(rng):
+    idx, nxt, _, term = _transition(rng)
+    return (rng.standard_normal((N, N + 8)), idx, nxt, 0.9, term, np.zeros(N + 8)), 1e-13
+
+
+def case_dphi_dot(rng):
+    idx, nxt, _, term = _transition(rng)
+    return (rng.standard_normal(N), idx, nxt, 0.9, term), 1e-13
 
 
 def case_td_error(rng):
@@ -161,9 +171,9 @@ def case_cmac_active_cells(rng):
 def case_cmac_active_cells_pair(rng):
     mode = int(rng.choice([cmac.HASH_PAPER, cmac.HASH_MIXED_RADIX, cmac.HASH_HASH]))
     obs, low, high, offsets, M, mode = _cmac_inputs(rng, mode)
-    k_a = cmac.cmac_address_constant(M, 3, 37, mode)
-    k_c = cmac.cmac_address_constant(M, 3, 29, mode)
-    return (obs, low, high, offsets, M, 37, 29, mode, k_a, k_c, np.zeros(C, dtype=np.int64),
+    addr_const_a = cmac.cmac_address_constant(M, 3, 37, mode)
+    addr_const_c = cmac.cmac_address_constant(M, 3, 29, mode)
+    return (obs, low, high, offsets, M, 37, 29, mode, addr_const_a, addr_const_c, np.zeros(C, dtype=np.int64),
             np.zeros(C, dtype=np.int64)), 0.0
 
 

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 import kac_gym  # noqa: F401
 from kac_gym.agents import CMAC, ACAgent, FastAHCAgent, KACAgent
 from kac_gym.agents import limits
-from kac_gym.agents.cmac import HASHING_MODES, cmac_active_cells, cmac_active_cells_reference
+from kac_gym.agents.kernels.cmac import HASHING_MODES, cmac_active_cells, cmac_active_cells_reference
 
 # ----------------------------------------------------------------------------- item 1
 

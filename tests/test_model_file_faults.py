@@ -12,7 +12,7 @@ import pytest
 
 import kac_gym  # noqa: F401
 from kac_gym.agents import ACAgent, BaseAgent, CorruptModelError, FastAHCAgent, KACAgent
-from kac_gym.agents import serialization
+from kac_gym.agents.api import serialization
 from model_files import build_zip, edit_data, load_array, npy_bytes, saved_members
 
 

@@ -5,8 +5,8 @@ import pytest
 
 from kac_gym import ACAgent
 from kac_gym.agents.critic_kind import CriticKind
-from kac_gym.agents.kalman_lambda_critic import kalman_lambda_td_update_reference
-from kac_gym.agents.residual_td_critic import (residual_td_lambda_update,
+from kac_gym.agents.kernels.kalman_lambda_critic import kalman_lambda_td_update_reference
+from kac_gym.agents.kernels.residual_td_critic import (residual_td_lambda_update,
                                               residual_td_lambda_update_reference)
 
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from kac_gym.agents.rls_td_critic import rls_td_update, rls_td_update_reference
+from kac_gym.agents.kernels.rls_td_critic import rls_td_update, rls_td_update_reference
 
 
 def _phi(N, idx):

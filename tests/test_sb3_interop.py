@@ -5,6 +5,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
 from stable_baselines3.common.callbacks import (  # noqa: E402
     CheckpointCallback,
     EvalCallback,
@@ -18,12 +19,27 @@ import kac_gym  # noqa: E402,F401
 from kac_gym.agents import ALGOS, KACAgent, make_agent  # noqa: E402
 
 
+class _UniformPolicy:
+    """A policy that does not learn: uniform random forces (SB3's predict signature)."""
+
+    def __init__(self, seed):
+        self.rng = np.random.default_rng(seed)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return self.rng.uniform(-1.0, 1.0, size=(len(observation), 1)).astype(np.float32), state
+
+
 @pytest.mark.parametrize("algo", sorted(ALGOS))
 def test_evaluate_policy(algo):
-    agent = make_agent(algo, "KACCartPole-v0", seed=0).learn(500)
-    env = Monitor(gym.make("KACCartPole-v0", max_episode_steps=100))
-    mean, std = evaluate_policy(agent, env, n_eval_episodes=3)
-    assert -1.0 <= mean <= 0.0 and std >= 0.0
+    """A trained agent balances every 200-step evaluation episode (return 0); a random policy fails them."""
+    agent = make_agent(algo, "KACCartPole-v0", seed=0)
+    assert agent.learn_trials(max_trials=2000, max_steps=1000).first_success is not None
+    env = Monitor(gym.make("KACCartPole-v0", max_episode_steps=200))
+    env.reset(seed=0)
+    mean, std = evaluate_policy(agent, env, n_eval_episodes=5)
+    assert mean == 0.0 and std == 0.0  # cart-pole's reward: 0 per step, -1 at a failure
+    random_mean, _ = evaluate_policy(_UniformPolicy(0), env, n_eval_episodes=5)
+    assert random_mean == -1.0  # uniform forces drop the pole within 200 steps
 
 
 def test_checkpoint_callback(tmp_path):
@@ -42,6 +58,7 @@ def test_stop_on_max_episodes():
     assert agent.num_timesteps < 10**6
 
 
+@pytest.mark.slow
 def test_eval_callback_with_reward_threshold(tmp_path):
     agent = KACAgent("KACCartPole-v0", seed=0)
     eval_env = Monitor(gym.make("KACCartPole-v0", max_episode_steps=50))

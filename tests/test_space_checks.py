@@ -11,7 +11,7 @@ import pytest
 
 import kac_gym  # noqa: F401
 from kac_gym.agents import ACAgent, FastAHCAgent, KACAgent
-from kac_gym.agents.env_checks import space_difference
+from kac_gym.agents.api.env_checks import space_difference
 
 AGENTS = [KACAgent, FastAHCAgent, ACAgent]
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from kac_gym.agents.td_critic import td_lambda_update, td_lambda_update_reference
+from kac_gym.agents.kernels.td_critic import td_lambda_update, td_lambda_update_reference
 
 
 @pytest.mark.parametrize("terminal", [False, True])

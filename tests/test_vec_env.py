@@ -10,7 +10,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor  # noqa: E4
 
 import kac_gym  # noqa: E402,F401
 from kac_gym.agents import ACAgent, FastAHCAgent, KACAgent  # noqa: E402
-from kac_gym.agents.presets import ACROBOT_PRESET  # noqa: E402
+from kac_gym.agents.api.presets import ACROBOT_PRESET  # noqa: E402
 
 AGENTS = [KACAgent, FastAHCAgent, ACAgent]
 

@@ -8,7 +8,7 @@ raises ``ValueError`` naming the cap.
 The ranges are chosen so that
 
 - no CMAC address can overflow int64: the largest intermediate of the
-  kernels (:mod:`kac_gym.agents.cmac`) is ``N * (M + 1)`` or
+  kernels (:mod:`kac_gym.agents.kernels.cmac`) is ``N * (M + 1)`` or
   ``n * M + N``, below ``2^45`` at the caps, so every active cell is in
   ``[0, N)`` for every accepted input (``tests/test_limits.py`` fuzzes the
   address modes at the bounds);

@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from kac_gym.agents.actor import actor_update_reference, exploration_sigma_reference, linear_output_reference
-from kac_gym.agents.cmac import cmac_active_cells_pair_reference
-from kac_gym.agents.kalman_critic import kalman_td_update_reference
+from kac_gym.agents.kernels.actor import actor_update_reference, exploration_sigma_reference, linear_output_reference
+from kac_gym.agents.kernels.cmac import cmac_active_cells_pair_reference
+from kac_gym.agents.kernels.kalman_critic import kalman_td_update_reference
 from kac_gym.envs.cartpole_dynamics import cartpole_step_reference
 
 

@@ -142,7 +142,7 @@ def _flatten(table: dict, where: str) -> dict:
 def _accepted_agent_keys(algo: str) -> set[str]:
     """Keyword arguments the agent class of ``algo`` accepts (no env / seed / verbose)."""
     from kac_gym.agents import ALGOS, CONTROLS
-    from kac_gym.agents.base_agent import BaseAgent
+    from kac_gym.agents.api.base_agent import BaseAgent
 
     cls = ALGOS.get(algo) or CONTROLS[algo]
     if not issubclass(cls, BaseAgent):  # the random control takes no hyperparameters

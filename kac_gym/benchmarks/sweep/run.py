@@ -103,7 +103,7 @@ class SweepStore:
 
 def _full_covariance_cells(cell: Cell, env) -> int | None:
     """Critic cells of a full-P critic (None for a diagonal / step-size critic)."""
-    from kac_gym.agents.presets import preset_for
+    from kac_gym.agents.api.presets import preset_for
 
     if cell.algo == "ac" or (cell.algo == "kac"
                              and cell.agent_kwargs.get("covariance", "full") == "diagonal"):

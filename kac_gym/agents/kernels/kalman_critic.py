@@ -40,7 +40,7 @@ only the diagonal of P (``p_diag``, as approximate KFQL does, ignoring the
 dependence between basis functions), so a step costs O(C^2) instead of O(N^2).
 
 The two updates of (7)-(9) given the product ``P h`` of an observation row
-``h`` are shared with KAC(lambda) (:mod:`kac_gym.agents.kalman_lambda_critic`,
+``h`` are shared with KAC(lambda) (:mod:`kac_gym.agents.kernels.kalman_lambda_critic`,
 ``h`` its trace): :func:`symmetric_kalman_update` (full P) and
 :func:`diagonal_kalman_entry` (one entry of a diagonal P).
 """
@@ -51,8 +51,8 @@ import math
 
 import numpy as np
 
-from kac_gym.agents.sparse_dphi import dphi_dot, dphi_rows
-from kac_gym.agents.td_error import td_error, td_error_reference
+from kac_gym.agents.kernels.sparse_dphi import dense_dphi, dphi_dot, dphi_rows
+from kac_gym.agents.kernels.td_error import td_error, td_error_reference
 from kac_gym.jit import kernel
 
 __all__ = [
@@ -197,15 +197,6 @@ def diagonal_kalman_td_update(v, p_diag, idx, idx_next, reward, gamma, terminal)
 
 # --------------------------------------------------------------------------
 # readable references (dense NumPy)
-
-
-def dense_dphi(N, idx, idx_next, gamma, terminal) -> np.ndarray:
-    """dphi = phi(s) - gamma phi(s') as a dense vector (phi(s') = 0 at a terminal)."""
-    dphi = np.zeros(N)
-    np.add.at(dphi, idx, 1.0)
-    if not terminal:
-        np.add.at(dphi, idx_next, -gamma)
-    return dphi
 
 
 def kalman_td_update_reference(v, P, idx, idx_next, reward, gamma, terminal, work) -> float:

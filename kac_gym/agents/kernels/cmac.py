@@ -179,17 +179,17 @@ def cmac_address_constant(M, n, N, mode):
     ``HASH_HASH``, ``HASH_NONE``: 0 (unused). Costs a few int64 divisions, so
     loops compute it once, outside the loop.
     """
-    K = 0
+    constant = 0
     power = 1 % N
     if mode == HASH_PAPER:
         for i in range(n):
-            K = _reduce(K + power, N)
+            constant = _reduce(constant + power, N)
             power = (power * M) % N
     elif mode == HASH_MIXED_RADIX:
         for i in range(n):
             power = (power * (M + 1)) % N
-        K = power
-    return K
+        constant = power
+    return constant
 
 
 @kernel
@@ -232,17 +232,17 @@ def cmac_tile_codes(obs, low, high, offsets, M, mode, codes):
 
 
 @kernel
-def cmac_cells_from_codes(codes, N, mode, K, out):
+def cmac_cells_from_codes(codes, N, mode, address_constant, out):
     """Active cells from the N-independent codes of :func:`cmac_tile_codes`.
 
-    ``K = cmac_address_constant(M, n, N, mode)``. ``out`` may be ``codes``.
-    ``HASH_PAPER``: ``F_j = (code_j + K) mod N`` (eq. 15-16);
+    ``address_constant = cmac_address_constant(M, n, N, mode)``. ``out`` may be ``codes``.
+    ``HASH_PAPER``: ``F_j = (code_j + address_constant) mod N`` (eq. 15-16);
     ``HASH_HASH``: ``F_j = code_j mod N`` (unsigned); ``HASH_NONE``: the code.
     """
     C = codes.shape[0]
     if mode == HASH_PAPER:
         for j in range(C):
-            out[j] = _reduce(_reduce(codes[j], N) + K, N)
+            out[j] = _reduce(_reduce(codes[j], N) + address_constant, N)
     elif mode == HASH_HASH:
         for j in range(C):
             out[j] = np.int64(np.uint64(codes[j]) % np.uint64(N))
@@ -295,13 +295,13 @@ def cmac_active_cells(obs, low, high, offsets, M, N, mode, out):
 
 
 @kernel
-def cmac_active_cells_pair(obs, low, high, offsets, M, N_a, N_c, mode, K_a, K_c, out_a, out_c):
+def cmac_active_cells_pair(obs, low, high, offsets, M, N_a, N_c, mode, addr_const_a, addr_const_c, out_a, out_c):
     """The active cells of two CMACs that differ only in N (the actor's and the critic's).
 
     Same as ``cmac_active_cells(obs, low, high, offsets, M, N_a, mode, out_a)``
     and the same with ``N_c`` into ``out_c``, but the tiles are computed once:
     the tile codes do not depend on N (:func:`cmac_tile_codes`).
-    ``K_a = cmac_address_constant(M, n, N_a, mode)``, likewise ``K_c`` (pass
+    ``addr_const_a = cmac_address_constant(M, n, N_a, mode)``, likewise ``addr_const_c`` (pass
     them precomputed: they cost int64 divisions).
     """
     if mode == HASH_MIXED_RADIX:
@@ -313,8 +313,8 @@ def cmac_active_cells_pair(obs, low, high, offsets, M, N_a, N_c, mode, K_a, K_c,
     if mode == HASH_PAPER:
         for j in range(out_c.shape[0]):
             code = out_c[j]
-            out_a[j] = _reduce(_reduce(code, N_a) + K_a, N_a)
-            out_c[j] = _reduce(_reduce(code, N_c) + K_c, N_c)
+            out_a[j] = _reduce(_reduce(code, N_a) + addr_const_a, N_a)
+            out_c[j] = _reduce(_reduce(code, N_c) + addr_const_c, N_c)
     elif mode == HASH_HASH:
         for j in range(out_c.shape[0]):
             h = np.uint64(out_c[j])
@@ -365,9 +365,9 @@ def cmac_active_cells_reference(obs, low, high, offsets, M, N, mode, out) -> Non
         out[j] = address
 
 
-def cmac_active_cells_pair_reference(obs, low, high, offsets, M, N_a, N_c, mode, K_a, K_c,
+def cmac_active_cells_pair_reference(obs, low, high, offsets, M, N_a, N_c, mode, addr_const_a, addr_const_c,
                                      out_a, out_c) -> None:
-    """Readable twin of ``cmac_active_cells_pair``: two independent CMACs (K_a, K_c unused)."""
+    """Readable twin of ``cmac_active_cells_pair``: two independent CMACs (addr_const_a, addr_const_c unused)."""
     cmac_active_cells_reference(obs, low, high, offsets, M, N_a, mode, out_a)
     cmac_active_cells_reference(obs, low, high, offsets, M, N_c, mode, out_c)
 

@@ -2,28 +2,33 @@
 
 All three agents are the same linear actor-critic over two CMACs (paper
 section III): the actor (eq. 10-13) and the features are shared, only the
-critic update differs (``critic_kind``). This module holds everything else:
-hyperparameter resolution and validation, ``learn`` (the Gymnasium path, with
-SB3 callbacks), ``learn_trials`` (the fused compiled loop of the built-in
-envs), ``predict``, ``save`` / ``load``, seeding.
+critic update differs (``critic_kind``). This module holds the class:
+hyperparameter resolution, ``learn`` (the Gymnasium path, with SB3
+callbacks), ``learn_trials`` (the fused compiled loop,
+:mod:`kac_gym.agents.api.trials`), ``predict``, ``save`` / ``load``
+(:mod:`kac_gym.agents.api.persistence`), seeding. The checks are in
+:mod:`kac_gym.agents.api.validation`, the callbacks in
+:mod:`kac_gym.agents.api.callbacks`.
+
+Longer than the package's ~400-line guide because it is one class: SB3's
+surface (constructor, env handling, predict, learn with its logging,
+learn_trials, get / set_parameters, save / load) is the methods of one
+object; the bodies that are not about that object live in the modules above.
 """
 
 from __future__ import annotations
 
 import importlib.util
 import math
-import numbers
 import sys
 import time
 import warnings
 from collections import deque
-from collections.abc import Mapping
-from dataclasses import dataclass
 
 import gymnasium as gym
 import numpy as np
 
-from kac_gym.agents.agent_step import (
+from kac_gym.agents.loops.step import (
     FP_SUM_SIGMA,
     FP_SUM_STEPS,
     FP_SUM_TD_ERROR,
@@ -35,20 +40,22 @@ from kac_gym.agents.agent_step import (
     policy_packed,
     policy_step,
 )
-from kac_gym.agents.cmac import CMAC
+from kac_gym.agents.api.callbacks import progress_bar, wrap_callback
+from kac_gym.agents.kernels.cmac import CMAC
 from kac_gym.agents.critic_kind import CriticKind
-from kac_gym.agents.env_checks import check_spaces_match, is_vec_env, unwrap_vec_env
-from kac_gym.agents.fused_loop import (ENV_ACROBOT, ENV_CARTPOLE, loop_buffers, protocol_params,
-                                       run_trials_kernel, trial_buffers)
-from kac_gym.agents.generic_preset import ADAPTATION_DEFAULTS, validate_adaptations
-from kac_gym.agents.logger import Logger, check_tensorboard_log, configure_sb3_logger
-from kac_gym.agents.params_doc import document_common_params
-from kac_gym.agents.presets import preset_for
-from kac_gym.agents.traces import trace_support
-from kac_gym.agents.limits import (MAX_CELLS, MAX_OBS_DIM, MAX_PARTITIONS, MAX_STEPS, MAX_TILINGS,
-                                  MAX_TIMESTEPS, MAX_TRIALS, check_int)
-from kac_gym.agents.serialization import check_covariance, open_agent_zip, write_agent_zip
-from kac_gym.jit import ensure_compiled
+from kac_gym.agents.api.env_checks import check_spaces_match, is_vec_env, unwrap_vec_env
+from kac_gym.agents.api.generic_preset import ADAPTATION_DEFAULTS, validate_adaptations
+from kac_gym.agents.limits import MAX_CELLS, MAX_OBS_DIM, MAX_PARTITIONS, MAX_TILINGS, check_int
+from kac_gym.agents.api.logger import Logger, check_tensorboard_log, configure_sb3_logger
+from kac_gym.agents.api.params_doc import document_common_params
+from kac_gym.agents.api.persistence import load_agent, register_agent_class, save_agent, set_agent_parameters
+from kac_gym.agents.api.presets import preset_for
+from kac_gym.agents.kernels.traces import trace_support
+from kac_gym.agents.api.trials import TrialsResult, run_learn_trials
+from kac_gym.agents.api.validation import (check_box, check_choice, check_float, check_timesteps,
+                                       finite_observation, resolve_ranges)
+
+__all__ = ["BaseAgent", "TrialsResult", "register_agent_class", "seeded_streams"]
 
 SIGMA_READINGS = ("std", "variance")
 #: learn() dumps the log every log_interval episodes, and every this many x log_interval steps
@@ -56,81 +63,6 @@ LOG_STEPS_PER_INTERVAL = 1000
 #: caps of the CMAC sizes (kac_gym.agents.limits), checked before anything is allocated
 _SIZE_CAPS = {"n_tilings": MAX_TILINGS, "n_partitions": MAX_PARTITIONS,
               "actor_cells": MAX_CELLS, "critic_cells": MAX_CELLS}
-
-
-@dataclass(frozen=True)
-class TrialsResult:
-    """What :meth:`BaseAgent.learn_trials` measured.
-
-    Attributes:
-        trial_steps: steps of each trial run, int64[k].
-        trial_success: whether each trial succeeded, bool[k] (cart-pole:
-            lasted ``max_steps``; acrobot: reached the goal).
-        env_steps: total env steps of the call.
-        trajectory: observations of the last successful trial (of the last
-            trial if none succeeded), float64[T + 1, obs_dim], or None.
-        actions: the env actions of that trial, float64[T], or None.
-        wall_s: wall-clock seconds of the compiled loop (compilation excluded).
-        compile_s: seconds spent compiling the loop, or loading it from
-            numba's disk cache, before it ran (0.0 once it ran in this process).
-        diverged: the weights became inf / NaN (a RuntimeWarning was issued).
-    """
-
-    trial_steps: np.ndarray
-    trial_success: np.ndarray
-    env_steps: int
-    trajectory: np.ndarray | None
-    actions: np.ndarray | None
-    wall_s: float
-    diverged: bool = False
-    compile_s: float = 0.0
-
-    @property
-    def first_success(self) -> int | None:
-        """1-based index of the first successful trial, or None."""
-        hits = np.flatnonzero(self.trial_success)
-        return int(hits[0]) + 1 if hits.size else None
-
-
-# ----------------------------------------------------------------------------- validation
-
-def _check_float(name: str, value, low: float, high: float, low_open: bool, high_open: bool = False) -> float:
-    try:
-        finite = not isinstance(value, bool) and isinstance(value, numbers.Real) and math.isfinite(value)
-    except OverflowError:  # an int too large for a float
-        finite = False
-    if not finite:
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    value = float(value)
-    bad_low = value <= low if low_open else value < low
-    bad_high = value >= high if high_open else value > high
-    if bad_low or bad_high:
-        lo, hi = "(" if low_open else "[", ")" if high_open else "]"
-        raise ValueError(f"{name} must be in {lo}{low}, {high}{hi}, got {value!r}")
-    return value
-
-
-def _check_timesteps(name: str, value) -> int:
-    """A step count >= 0: an integer, or an integral float as SB3 users write it (``1e5``)."""
-    if isinstance(value, numbers.Real) and not isinstance(value, (bool, numbers.Integral)):
-        if not (math.isfinite(value) and float(value).is_integer()):
-            raise ValueError(f"{name} must be a whole number of steps, got {value!r}")
-        value = int(value)
-    return check_int(name, value, minimum=0, maximum=MAX_TIMESTEPS)
-
-
-def _check_choice(name: str, value, choices) -> str:
-    if value not in choices:
-        raise ValueError(f"{name} must be one of {list(choices)}, got {value!r}")
-    return value
-
-
-def _check_box(name: str, space) -> gym.spaces.Box:
-    if not isinstance(space, gym.spaces.Box):
-        raise ValueError(f"{name} must be a gymnasium.spaces.Box, got {type(space).__name__}")
-    if len(space.shape) != 1:
-        raise ValueError(f"{name} must be 1-D, got shape {space.shape}")
-    return space
 
 
 # ----------------------------------------------------------------------------- the agent
@@ -145,7 +77,7 @@ class BaseAgent:
     {common_params}
 
     Beyond the paper (keyword arguments; off in the paper presets, on in the
-    generic preset of :mod:`kac_gym.agents.generic_preset`; ``learn()`` and
+    generic preset of :mod:`kac_gym.agents.api.generic_preset`; ``learn()`` and
     ``learn_trials`` alike):
     ``step_size_per_tiling`` (divide alpha and critic_lr by C),
     ``td_scale_rate`` (rate of the running TD-error scale of eq. (13), 0 =
@@ -207,8 +139,8 @@ class BaseAgent:
         """Validate the subclass' own hyperparameters in place."""
 
     def _setup(self, observation_space, action_space, hyper: dict, seed, verbose) -> None:
-        obs_space = _check_box("observation_space", observation_space)
-        act_space = _check_box("action_space", action_space)
+        obs_space = check_box("observation_space", observation_space)
+        act_space = check_box("action_space", action_space)
         if act_space.shape != (1,):
             raise ValueError(f"action_space must have shape (1,) (one continuous action), got {act_space.shape}")
         if not (np.all(np.isfinite(act_space.low)) and np.all(np.isfinite(act_space.high))):
@@ -217,15 +149,15 @@ class BaseAgent:
         h = dict(hyper)
         for key, cap in _SIZE_CAPS.items():
             h[key] = check_int(key, h[key], maximum=cap)
-        h["hashing"] = _check_choice("hashing", h["hashing"], ("paper", "mixed_radix", "hash", "none"))
-        h["tilings"] = _check_choice("tilings", h["tilings"], ("uniform", "asymmetric"))
-        h["alpha"] = _check_float("alpha", h["alpha"], 0.0, math.inf, low_open=False)
-        h["k1"] = _check_float("k1", h["k1"], 0.0, math.inf, low_open=True)
-        h["k2"] = _check_float("k2", h["k2"], -math.inf, math.inf, low_open=True)
-        h["gamma"] = _check_float("gamma", h["gamma"], 0.0, 1.0, low_open=True)
-        h["sigma_reading"] = _check_choice("sigma_reading", h["sigma_reading"], SIGMA_READINGS)
-        h["action_scale"] = _check_float("action_scale", h["action_scale"], 0.0, math.inf, low_open=True)
-        h["obs_low"], h["obs_high"] = self._resolve_ranges(obs_space, h.get("obs_low"), h.get("obs_high"), n)
+        h["hashing"] = check_choice("hashing", h["hashing"], ("paper", "mixed_radix", "hash", "none"))
+        h["tilings"] = check_choice("tilings", h["tilings"], ("uniform", "asymmetric"))
+        h["alpha"] = check_float("alpha", h["alpha"], 0.0, math.inf, low_open=False)
+        h["k1"] = check_float("k1", h["k1"], 0.0, math.inf, low_open=True)
+        h["k2"] = check_float("k2", h["k2"], -math.inf, math.inf, low_open=True)
+        h["gamma"] = check_float("gamma", h["gamma"], 0.0, 1.0, low_open=True)
+        h["sigma_reading"] = check_choice("sigma_reading", h["sigma_reading"], SIGMA_READINGS)
+        h["action_scale"] = check_float("action_scale", h["action_scale"], 0.0, math.inf, low_open=True)
+        h["obs_low"], h["obs_high"] = resolve_ranges(obs_space, h.get("obs_low"), h.get("obs_high"), n)
         self._validate_own(h)
         validate_adaptations(h)
         self.hyperparameters = h
@@ -256,26 +188,6 @@ class BaseAgent:
         self._num_timesteps_at_start = 0
         self.env = None
         self._vec_view = None  # the SB3 VecEnv the env came in, if any (see get_env)
-
-    @staticmethod
-    def _resolve_ranges(obs_space, low, high, n):
-        if low is None:
-            low = obs_space.low
-        if high is None:
-            high = obs_space.high
-        low = np.asarray(low, dtype=np.float64)
-        high = np.asarray(high, dtype=np.float64)
-        for name, arr in (("obs_low", low), ("obs_high", high)):
-            if arr.shape != (n,):
-                raise ValueError(f"{name} must have one value per observation dimension ({n}), got shape {arr.shape}")
-            # Gymnasium spaces often write "unbounded" as +-float32 max
-            if not np.all(np.isfinite(arr)) or np.any(np.abs(arr) >= np.finfo(np.float32).max):
-                raise ValueError(
-                    f"{name} is not finite ({arr.tolist()}): the observation space is unbounded, so pass "
-                    f"explicit CMAC input ranges obs_low=[...] and obs_high=[...] ({n} values each)")
-        if not np.all(low < high):
-            raise ValueError(f"obs_low must be < obs_high elementwise, got {low.tolist()} and {high.tolist()}")
-        return [float(x) for x in low], [float(x) for x in high]
 
     def _init_parameters(self) -> None:
         """Zero actor and critic weights (Table I); critic state set by subclasses."""
@@ -434,7 +346,7 @@ class BaseAgent:
             reset_num_timesteps: start counting from 0 (else continue).
             progress_bar: show a tqdm progress bar.
         """
-        total_timesteps = _check_timesteps("total_timesteps", total_timesteps)
+        total_timesteps = check_timesteps("total_timesteps", total_timesteps)
         log_interval = 0 if log_interval is None else check_int("log_interval", log_interval, minimum=0)
         env = self._require_env()
         if reset_num_timesteps:
@@ -450,8 +362,8 @@ class BaseAgent:
         self._learn_start = time.perf_counter()
         dump_steps = LOG_STEPS_PER_INTERVAL * log_interval
         next_dump = self.num_timesteps + dump_steps if log_interval else sys.maxsize  # an int: a cheap test
-        cb = _wrap_callback(callback)
-        bar = _progress_bar(total_timesteps) if progress_bar else None
+        cb = wrap_callback(callback)
+        bar = progress_bar(total_timesteps) if progress_bar else None
         if cb is not None:
             cb.init_callback(self)
             cb.on_training_start(locals(), globals())
@@ -471,13 +383,13 @@ class BaseAgent:
                     a_mean, a_noisy, sigma = act_packed(self.w, self.v, packed[0], packed[5],
                                                         self.rng.standard_normal())
                 else:
-                    a_mean, a_noisy, sigma = policy_packed(_finite_observation(obs), self.w, self.v, *packed,
+                    a_mean, a_noisy, sigma = policy_packed(finite_observation(obs), self.w, self.v, *packed,
                                                            self.rng.standard_normal())
                 action = self._env_action(a_noisy)
                 new_obs, reward, terminated, truncated, info = env.step(action)
                 self.num_timesteps += 1
                 reward, terminated = float(reward), bool(terminated)
-                learn_step(_finite_observation(new_obs), reward, terminated, self.v, P, p_diag, trace, support,
+                learn_step(finite_observation(new_obs), reward, terminated, self.v, P, p_diag, trace, support,
                            self.stats, self._work, self.w, *packed, a_mean, a_noisy, sigma)
                 cached = True  # cleared below when obs becomes a reset observation
                 ep_reward += reward
@@ -583,7 +495,7 @@ class BaseAgent:
         return (cells, c.low, c.high, c.offsets, iparams, fparams)
 
     def _pack_params(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(iparams, fparams)`` of :func:`~kac_gym.agents.agent_step.pack_params` for this agent."""
+        """``(iparams, fparams)`` of :func:`~kac_gym.agents.loops.step.pack_params` for this agent."""
         a, c = self.actor_cmac, self.critic_cmac
         h = self.hyperparameters
         lam, critic_lr, alpha = self._critic_scalars()
@@ -650,57 +562,8 @@ class BaseAgent:
                 every trial starts from uniform(l, h) per variable (default:
                 the env's own start distribution).
         """
-        from kac_gym.envs import KACAcrobotEnv, KACCartPoleEnv
-
-        env = self._require_env()
-        base = env.unwrapped
-        if isinstance(base, KACCartPoleEnv):
-            env_kind, success_on_goal, default_steps = ENV_CARTPOLE, False, 12000
-        elif isinstance(base, KACAcrobotEnv):
-            env_kind, success_on_goal, default_steps = ENV_ACROBOT, True, 300
-        else:
-            raise ValueError(
-                f"learn_trials runs the compiled loop of KACCartPole-v0 / KACAcrobot-v0 only, "
-                f"not {base!r}; use learn(total_timesteps) for other envs")
-        max_trials = check_int("max_trials", max_trials, maximum=MAX_TRIALS)
-        if max_steps is None:
-            spec = getattr(env, "spec", None)
-            max_steps = spec.max_episode_steps if spec is not None and spec.max_episode_steps else default_steps
-        max_steps = check_int("max_steps", max_steps, maximum=MAX_STEPS)
-        total = 0 if total_timesteps is None else check_int("total_timesteps", total_timesteps,
-                                                             maximum=MAX_TIMESTEPS)
-        reset_low, reset_high, draw, cast32 = _reset_distribution(env_kind, base, reset_options)
-        self._reset_env(reset_options)  # seeds the env on the first call, draws the first initial state
-        n_obs = self.observation_space.shape[0]
-        buffers = trial_buffers(max_trials, max_steps, n_obs)
-        trial_steps, trial_success, traj, traj_actions = buffers[:4]
-        state = np.array(base.state, dtype=np.float64)
-        P, p_diag, trace, support = self._critic_arrays()
-        P_work, work, *scratch = loop_buffers(self.critic_kind, P, self._work.shape[0], n_obs,
-                                              self.actor_cmac.C, self.critic_cmac.C)
-        # _reset_env drew the first trial's state
-        lparams = protocol_params(max_trials, max_steps, total, stop_on_success, success_on_goal, draw, cast32)
-        cells, low, high, offsets, iparams, fparams = self._packed_args()
-        args = (base.params, state, base.np_random, reset_low, reset_high, self.rng,
-                self.v, P_work, p_diag, trace, support, self.stats, work, self.w, low, high, offsets, iparams, fparams,
-                lparams, *buffers, *scratch)
-        loop = run_trials_kernel(env_kind, self.critic_kind, self.critic_cmac.mode)
-        compile_s = ensure_compiled(loop, args)
-        start = time.perf_counter()
-        n_trials, env_steps, traj_len, _ = loop(*args)
-        wall = time.perf_counter() - start
-        P[...] = P_work[:, : P.shape[1]]
-        base.state = state
-        self.num_timesteps += int(env_steps)
-        self._episode_num += int(n_trials)
-        self._last_obs = None
-        diverged = self._warn_if_diverged()
-        return TrialsResult(
-            trial_steps=trial_steps[:n_trials].copy(), trial_success=trial_success[:n_trials].copy(),
-            env_steps=int(env_steps), diverged=diverged,
-            trajectory=traj[: traj_len + 1].copy() if record_trajectory else None,
-            actions=traj_actions[:traj_len].copy() if record_trajectory else None, wall_s=wall,
-            compile_s=compile_s)
+        return run_learn_trials(self, max_trials, max_steps, stop_on_success, record_trajectory,
+                                total_timesteps, reset_options)
 
     # -- persistence ----------------------------------------------------------------------
 
@@ -729,42 +592,7 @@ class BaseAgent:
         missing names and wrong shapes raise ``ValueError`` before anything
         is changed. ``device`` is accepted for SB3 compatibility (no torch).
         """
-        if isinstance(load_path_or_dict, Mapping):
-            params = dict(load_path_or_dict)
-            if "z" in params and "p_diag" not in params:  # a dict of an earlier version (format 1)
-                params = self._renamed_format1(params)
-        else:  # a saved model: loaded (and checked) as load() does
-            params = BaseAgent.load(load_path_or_dict).get_parameters()
-        current = self._arrays()
-        unknown = sorted(set(params) - set(current))
-        if unknown:
-            raise ValueError(f"unknown parameter(s) {unknown}; {type(self).__name__} has {sorted(current)}")
-        missing = sorted(set(current) - set(params))
-        if exact_match and missing:
-            raise ValueError(f"missing parameter(s) {missing} (pass exact_match=False to set a subset)")
-        checked = {}
-        for name, value in params.items():
-            array = np.asarray(value)
-            if array.dtype.kind not in "fiu":
-                raise ValueError(f"parameter {name!r} must hold real numbers, got dtype {array.dtype}")
-            if array.shape != current[name].shape:
-                raise ValueError(f"parameter {name!r} has shape {array.shape}, expected {current[name].shape}")
-            checked[name] = array
-        for name, array in checked.items():
-            current[name][...] = array
-
-    def _renamed_format1(self, params: dict) -> dict:
-        """A parameter dict of format 1 (``z``, see :func:`_stored_name`) with today's names."""
-        kind = CriticKind(self.critic_kind)
-        params = dict(params)
-        z = params.pop("z")
-        if kind.diagonal_covariance:
-            params["p_diag"] = z
-        else:
-            params["p_diag"] = self.p_diag.copy()  # the placeholder
-            if kind.has_trace and kind != CriticKind.KALMAN_LAMBDA:
-                params["trace"] = z
-        return params
+        set_agent_parameters(self, load_path_or_dict, exact_match)
 
     def save(self, path):
         """Save to a zip of JSON + ``.npy`` (no pickle); returns the path (or the file object).
@@ -773,108 +601,22 @@ class BaseAgent:
         ``.zip``) or a binary file object such as ``io.BytesIO`` (written at
         its position and left open).
         """
-        from kac_gym import __version__
-
-        data = {
-            "class": type(self).__name__,
-            "package_version": __version__,
-            "hyperparameters": self.hyperparameters,
-            "observation_space": _space_to_json(self.observation_space),
-            "action_space": _space_to_json(self.action_space),
-            "num_timesteps": int(self.num_timesteps),
-            "episode_num": int(self._episode_num),
-            "seed": self.seed,
-            "rng_state": self.rng.bit_generator.state,
-        }
-        return write_agent_zip(path, data, self._arrays())
+        return save_agent(self, path)
 
     @classmethod
     def load(cls, path, env=None, verbose: int | None = None):
         """Load an agent saved by :meth:`save`; ``env`` (optional) is attached for further learning.
 
         ``path`` is a path or a binary file object. A file that is not a
-        valid agent file raises :class:`~kac_gym.agents.serialization.CorruptModelError`
+        valid agent file raises :class:`~kac_gym.agents.api.serialization.CorruptModelError`
         (a ``ValueError``) naming the member at fault; see
-        :mod:`kac_gym.agents.serialization` for the checks and caps.
+        :mod:`kac_gym.agents.api.serialization` for the checks and caps.
         """
-        with open_agent_zip(path) as model:
-            agent = _agent_from_data(cls, model)
-            for key, current in agent._arrays().items():
-                name = _stored_name(model, agent, key)
-                if name is not None:
-                    model.read_into(name, current)
-            kind = CriticKind(agent.critic_kind)
-            if kind == CriticKind.KALMAN:  # RLS-TD's P is not symmetric in general
-                check_covariance(model, agent.P)
-            elif kind == CriticKind.DIAGONAL_KALMAN and np.any(agent.p_diag < 0):
-                raise model.error(f"arrays/{_stored_name(model, agent, 'p_diag')}.npy", "holds a negative variance")
-        if env is not None:
-            agent.set_env(env)
-        return agent
+        return load_agent(cls, path, env)
 
     def __repr__(self) -> str:
         h = ", ".join(f"{k}={v!r}" for k, v in self.hyperparameters.items() if k not in ("obs_low", "obs_high"))
         return f"{type(self).__name__}({h})"
-
-
-#: class name -> class, filled by the subclasses (for load)
-_AGENT_CLASSES: dict[str, type] = {}
-
-
-def register_agent_class(cls):
-    """Class decorator: make ``cls`` loadable by name."""
-    _AGENT_CLASSES[cls.__name__] = cls
-    return cls
-
-
-def _stored_name(model, agent, key: str) -> str | None:
-    """The member holding the agent's array ``key`` in a model file, or None (then it stays zero).
-
-    Format 1 files (before the rename) hold ``z``: diag(P) for the diagonal
-    kinds, the eligibility trace for RLS-TD / TD / residual TD (KAC(lambda)
-    kept its trace in ``trace``); files from before the generic preset have
-    no ``trace`` / ``stats``.
-    """
-    if model.data.get("format_version") != 1:
-        return key
-    kind = CriticKind(agent.critic_kind)
-    if key == "p_diag":
-        return "z" if kind.diagonal_covariance else None
-    if key == "trace" and kind.has_trace and kind not in (CriticKind.KALMAN_LAMBDA,
-                                                           CriticKind.DIAGONAL_KALMAN_LAMBDA):
-        return "z"
-    if key in ("trace", "stats") and key not in model.array_names:
-        return None
-    return key
-
-
-def _agent_from_data(cls, model):
-    """The agent described by a model file's data.json (arrays still to be read), or CorruptModelError.
-
-    Every hyperparameter goes through the constructor's validation (and its
-    caps) before anything is allocated.
-    """
-    data = model.data
-    name = data.get("class")
-    target = _AGENT_CLASSES.get(name) if isinstance(name, str) else None
-    if target is None or (cls is not BaseAgent and not issubclass(target, cls)):
-        raise model.error("data.json", f"holds a {name!r}, not a {cls.__name__}")
-    try:
-        obs_space = _space_from_json(data["observation_space"])
-        act_space = _space_from_json(data["action_space"])
-        if not isinstance(data["hyperparameters"], dict):
-            raise TypeError("hyperparameters must be an object")
-        agent = target.__new__(target)
-        agent._setup(obs_space, act_space, data["hyperparameters"], None, 0)
-        agent.rng.bit_generator.state = data["rng_state"]
-        seed = data.get("seed")
-        agent.seed = None if seed is None else check_int("seed", seed, minimum=0)
-        agent.num_timesteps = check_int("num_timesteps", data["num_timesteps"], 0, MAX_TIMESTEPS)
-        agent._episode_num = check_int("episode_num", data.get("episode_num", 0), 0, MAX_TIMESTEPS)
-    except (KeyError, TypeError, AttributeError, ValueError, OverflowError, IndexError,
-            RecursionError) as exc:
-        raise model.error("data.json", f"has a missing or malformed field: {exc!r}") from None
-    return agent
 
 
 def seeded_streams(seed: int | None) -> tuple[np.random.Generator, int | None]:
@@ -887,107 +629,3 @@ def seeded_streams(seed: int | None) -> tuple[np.random.Generator, int | None]:
     seed = check_int("seed", seed, minimum=0)
     agent_ss, env_ss = np.random.SeedSequence(seed).spawn(2)
     return np.random.default_rng(agent_ss), int(env_ss.generate_state(1, dtype=np.uint32)[0])
-
-
-def _finite_observation(obs) -> np.ndarray:
-    """``obs`` as float64, or ``ValueError`` if it is not finite (learn() never trains on NaN).
-
-    The test is ``isfinite(sum(obs))`` (a NaN or an infinity makes the sum
-    non-finite; a float64 sum of float32 values can not overflow), a single
-    cheap reduction: it runs once per ``learn()`` step.
-    """
-    obs64 = np.asarray(obs, dtype=np.float64)
-    if not math.isfinite(obs64.sum()) and not np.isfinite(obs64).all():
-        raise ValueError(f"the env returned a non-finite observation {obs64.tolist()}; "
-                         f"learning stopped (check the env's dynamics and constants)")
-    return obs64
-
-
-def _reset_distribution(env_kind: int, base, options: dict | None):
-    """How the env's ``reset(options=options)`` draws a trial's initial state.
-
-    Returns ``(low, high, draw, cast_float32)`` for the fused loop's reset,
-    mirroring the envs' own ``reset``: cart-pole draws ``uniform(low, high)``
-    per variable from ``np_random`` (default bounds -0.05, 0.05, as
-    Gymnasium's CartPole); the acrobot starts at rest, plus uniform(low,
-    high) noise when options give bounds. The test of the fused loop against
-    ``learn()`` guards that the two agree.
-    """
-    from kac_gym.envs.validation import reset_bounds
-
-    n = base.observation_space.shape[0]
-    if env_kind == ENV_CARTPOLE:
-        low, high = reset_bounds(options, -0.05, 0.05)
-        return np.full(n, float(low)), np.full(n, float(high)), True, False
-    if options is not None and ("low" in options or "high" in options):
-        low, high = reset_bounds(options, 0.0, 0.0)
-        return np.full(n, float(low)), np.full(n, float(high)), True, False
-    return np.zeros(n), np.zeros(n), False, False
-
-
-def _space_to_json(space: gym.spaces.Box) -> dict:
-    return {"low": space.low.tolist(), "high": space.high.tolist(),
-            "shape": list(space.shape), "dtype": str(space.dtype)}
-
-
-def _space_from_json(data: dict) -> gym.spaces.Box:
-    """A 1-D float Box from its JSON form (any other dtype or shape is refused)."""
-    if data["dtype"] not in ("float32", "float64"):
-        raise ValueError(f"space dtype must be float32 or float64, got {data['dtype']!r}")
-    shape = data["shape"]
-    if not (isinstance(shape, list) and len(shape) == 1):
-        raise ValueError(f"space shape must be [n], got {shape!r}")
-    check_int("space size", shape[0], maximum=MAX_OBS_DIM)
-    dtype = np.dtype(data["dtype"])
-    low = np.asarray(data["low"], dtype=dtype).reshape(shape)
-    high = np.asarray(data["high"], dtype=dtype).reshape(shape)
-    if np.isnan(low).any() or np.isnan(high).any() or not np.all(low <= high):
-        raise ValueError("space bounds must satisfy low <= high")
-    return gym.spaces.Box(low, high, dtype=dtype)
-
-
-def _progress_bar(total: int):
-    from tqdm.auto import tqdm
-
-    return tqdm(total=total, unit="step", dynamic_ncols=True)
-
-
-class _FunctionCallback:
-    """Adapter for a plain callable ``f(locals, globals) -> bool`` (SB3's ConvertCallback)."""
-
-    def __init__(self, fn) -> None:
-        self.fn = fn
-        self.locals: dict = {}
-
-    def init_callback(self, model) -> None:
-        self.model = model
-
-    def on_training_start(self, locals_, globals_) -> None:
-        self.globals = globals_
-
-    def on_rollout_start(self) -> None: ...
-
-    def update_locals(self, locals_) -> None:
-        self.locals = locals_
-
-    def on_step(self) -> bool:
-        result = self.fn(self.locals, self.globals)
-        return True if result is None else bool(result)
-
-    def on_rollout_end(self) -> None: ...
-
-    def on_training_end(self) -> None: ...
-
-
-def _wrap_callback(callback):
-    if callback is None:
-        return None
-    if isinstance(callback, (list, tuple)):
-        from stable_baselines3.common.callbacks import CallbackList
-
-        return CallbackList(list(callback))
-    if hasattr(callback, "init_callback") and hasattr(callback, "on_step"):
-        return callback
-    if callable(callback):
-        return _FunctionCallback(callback)
-    raise ValueError(f"callback must be an SB3 BaseCallback, a list of them or a callable, got {callback!r}")

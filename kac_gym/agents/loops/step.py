@@ -4,7 +4,7 @@ The same code runs in ``learn()`` (the Gymnasium path, through the packed
 kernels below) and in the fused trial loop (``fused_loop.run_trials``,
 inlined):
 
-- :func:`~kac_gym.agents.actor.act`: mean action (eq. 10), exploration width
+- :func:`~kac_gym.agents.kernels.actor.act`: mean action (eq. 10), exploration width
   (eq. 12) and the noisy action (eq. 11), centred on the clipped mean with
   ``clip_aware``;
 - :func:`learn_step`: the cells of s' (eq. 14-17: one
@@ -33,16 +33,16 @@ import functools
 
 import numpy as np
 
-from kac_gym.agents.actor import act, actor_update, linear_output
-from kac_gym.agents.cmac import cmac_active_cells, cmac_active_cells_pair, cmac_address_constant
+from kac_gym.agents.kernels.actor import act, actor_update, linear_output
+from kac_gym.agents.kernels.cmac import cmac_active_cells, cmac_active_cells_pair, cmac_address_constant
 from kac_gym.agents.critic_kind import CriticKind
-from kac_gym.agents.kalman_critic import diagonal_kalman_td_update, kalman_td_update
-from kac_gym.agents.kalman_lambda_critic import (diagonal_kalman_lambda_td_update,
+from kac_gym.agents.kernels.kalman_critic import diagonal_kalman_td_update, kalman_td_update
+from kac_gym.agents.kernels.kalman_lambda_critic import (diagonal_kalman_lambda_td_update,
                                                  kalman_lambda_td_update)
-from kac_gym.agents.residual_td_critic import residual_td_lambda_update
-from kac_gym.agents.rls_td_critic import rls_td_update
-from kac_gym.agents.td_critic import td_lambda_update
-from kac_gym.agents.td_error import scaled_td_error
+from kac_gym.agents.kernels.residual_td_critic import residual_td_lambda_update
+from kac_gym.agents.kernels.rls_td_critic import rls_td_update
+from kac_gym.agents.kernels.td_critic import td_lambda_update
+from kac_gym.agents.kernels.td_error import scaled_td_error
 from kac_gym.jit import kernel
 
 # module-level aliases: numba prunes a branch on ``kind == _KALMAN`` (a global constant),
@@ -64,7 +64,7 @@ def critic_update(kind, v, P, p_diag, trace, support, idx_c, idx_next, reward, g
     ``P``: the N x N matrix of the full-covariance kinds; ``p_diag``: diag(P)
     of the diagonal kinds; ``trace``: the eligibility trace of the traced
     kinds (``CriticKind.has_trace``), ``support`` the list of its nonzero
-    entries (diagonal KAC(lambda), :mod:`kac_gym.agents.traces`); ``q``: KAC(lambda)'s process noise;
+    entries (diagonal KAC(lambda), :mod:`kac_gym.agents.kernels.traces`); ``q``: KAC(lambda)'s process noise;
     ``critic_lr``: the step size of TD(lambda) / residual TD(lambda). An
     array a kind does not use is a placeholder.
     """
@@ -87,9 +87,9 @@ def critic_update(kind, v, P, p_diag, trace, support, idx_c, idx_next, reward, g
 @kernel(dispatch=True)
 def learn_step(kind, next_obs, reward, terminal, v, P, p_diag, trace, support, stats, work, w,
                idx_a, idx_c, idx_a_next, idx_next, low, high, offsets, tiles, hyper, a_mean, a_noisy, sigma):
-    """The learning half of a step (eq. 4-17) after the action ``a'`` of :func:`~kac_gym.agents.actor.act`.
+    """The learning half of a step (eq. 4-17) after the action ``a'`` of :func:`~kac_gym.agents.kernels.actor.act`.
 
-    ``tiles = (M, N_a, N_c, mode, K_a, K_c)`` (the shared tiles' partitions,
+    ``tiles = (M, N_a, N_c, mode, addr_const_a, addr_const_c)`` (the shared tiles' partitions,
     the two CMACs' sizes, address mode and constants) and ``hyper = (gamma,
     lam, critic_lr, q, alpha, td_rate, clip_aware, a_low, a_high)`` are tuples
     of scalars (a call takes at most 30 arguments before CPython packs them,
@@ -106,9 +106,9 @@ def learn_step(kind, next_obs, reward, terminal, v, P, p_diag, trace, support, s
 
     Returns the (unscaled) TD error delta.
     """
-    M, N_a, N_c, mode, K_a, K_c = tiles
+    M, N_a, N_c, mode, addr_const_a, addr_const_c = tiles
     gamma, lam, critic_lr, q, alpha, td_rate, clip_aware, a_low, a_high = hyper
-    cmac_active_cells_pair(next_obs, low, high, offsets, M, N_a, N_c, mode, K_a, K_c, idx_a_next, idx_next)
+    cmac_active_cells_pair(next_obs, low, high, offsets, M, N_a, N_c, mode, addr_const_a, addr_const_c, idx_a_next, idx_next)
     delta = critic_update(kind, v, P, p_diag, trace, support, idx_c, idx_next, reward, gamma, lam, critic_lr,
                           q, terminal, work)
     actor_update(w, idx_a, scaled_td_error(delta, stats, td_rate), a_noisy, a_mean, sigma, alpha,
@@ -122,7 +122,7 @@ def policy_step(obs, w, v, a_low, a_high, a_offsets, a_M, a_N, a_mode,
                 k1, k2, sigma_is_variance, clip_aware, act_low, act_high, noise):
     """Act in state ``obs`` with two CMACs of any tiles (``predict``); fills ``idx_a`` / ``idx_c``.
 
-    Returns ``(a, a', sigma)`` of :func:`~kac_gym.agents.actor.act`.
+    Returns ``(a, a', sigma)`` of :func:`~kac_gym.agents.kernels.actor.act`.
     """
     cmac_active_cells(obs, a_low, a_high, a_offsets, a_M, a_N, a_mode, idx_a)
     cmac_active_cells(obs, c_low, c_high, c_offsets, c_M, c_N, c_mode, idx_c)
@@ -156,7 +156,7 @@ def cmacs_share_tiles(a_low, a_high, a_offsets, a_M, a_mode, c_low, c_high, c_of
 # in registers).
 
 #: iparams layout (int64): critic kind, M, N_a, N_c, address mode, address constants of the two CMACs
-IP_KIND, IP_M, IP_N_A, IP_N_C, IP_MODE, IP_K_A, IP_K_C = range(7)
+IP_KIND, IP_M, IP_N_A, IP_N_C, IP_MODE, IP_ADDR_CONST_A, IP_ADDR_CONST_C = range(7)
 #: fparams layout (float64): gamma, lambda, critic step size, alpha, k1, k2, sigma-is-variance (0 / 1),
 #: process noise q, TD-scale rate, clipping-aware (0 / 1), the action bounds in actor units, action_scale
 (FP_GAMMA, FP_LAM, FP_CRITIC_LR, FP_ALPHA, FP_K1, FP_K2, FP_SIGMA_IS_VARIANCE, FP_Q, FP_TD_RATE,
@@ -184,8 +184,8 @@ def pack_params(kind: int, M: int, N_a: int, N_c: int, mode: int, n_obs: int, *,
 @kernel
 def unpack_tiles(iparams):
     """The ``tiles`` tuple of :func:`learn_step` from ``iparams``."""
-    return (iparams[IP_M], iparams[IP_N_A], iparams[IP_N_C], iparams[IP_MODE], iparams[IP_K_A],
-            iparams[IP_K_C])
+    return (iparams[IP_M], iparams[IP_N_A], iparams[IP_N_C], iparams[IP_MODE], iparams[IP_ADDR_CONST_A],
+            iparams[IP_ADDR_CONST_C])
 
 
 @kernel
@@ -197,16 +197,16 @@ def unpack_hyper(fparams):
 
 @kernel(inline=False)
 def act_packed(w, v, cells, fparams, noise):
-    """:func:`~kac_gym.agents.actor.act` on the cached cells of s (``cells[0]`` actor, ``cells[1]`` critic)."""
+    """:func:`~kac_gym.agents.kernels.actor.act` on the cached cells of s (``cells[0]`` actor, ``cells[1]`` critic)."""
     return act(w, v, cells[0], cells[1], fparams[FP_K1], fparams[FP_K2], fparams[FP_SIGMA_IS_VARIANCE] != 0.0,
                fparams[FP_CLIP_AWARE] != 0.0, fparams[FP_A_LOW], fparams[FP_A_HIGH], noise)
 
 
 @kernel(inline=False)
 def policy_packed(obs, w, v, cells, low, high, offsets, iparams, fparams, noise):
-    """Cells of ``obs`` into ``cells[0]`` / ``cells[1]``, then :func:`~kac_gym.agents.actor.act`."""
+    """Cells of ``obs`` into ``cells[0]`` / ``cells[1]``, then :func:`~kac_gym.agents.kernels.actor.act`."""
     cmac_active_cells_pair(obs, low, high, offsets, iparams[IP_M], iparams[IP_N_A], iparams[IP_N_C],
-                           iparams[IP_MODE], iparams[IP_K_A], iparams[IP_K_C], cells[0], cells[1])
+                           iparams[IP_MODE], iparams[IP_ADDR_CONST_A], iparams[IP_ADDR_CONST_C], cells[0], cells[1])
     return act(w, v, cells[0], cells[1], fparams[FP_K1], fparams[FP_K2], fparams[FP_SIGMA_IS_VARIANCE] != 0.0,
                fparams[FP_CLIP_AWARE] != 0.0, fparams[FP_A_LOW], fparams[FP_A_HIGH], noise)
 

@@ -13,8 +13,8 @@ Cost O(N) per step (the trace is dense), no allocation.
 
 from __future__ import annotations
 
-from kac_gym.agents.td_error import td_error, td_error_reference
-from kac_gym.agents.traces import TRACE_FLOOR, phi_trace_step, phi_trace_step_reference
+from kac_gym.agents.kernels.td_error import td_error, td_error_reference
+from kac_gym.agents.kernels.traces import TRACE_FLOOR, phi_trace_step, phi_trace_step_reference
 from kac_gym.jit import kernel
 
 __all__ = ["TRACE_FLOOR", "td_lambda_update", "td_lambda_update_reference"]

@@ -6,9 +6,10 @@ import math
 
 import numpy as np
 
-from kac_gym.agents.base_agent import BaseAgent, _check_choice, _check_float, register_agent_class
+from kac_gym.agents.api.base_agent import BaseAgent, register_agent_class
+from kac_gym.agents.api.validation import check_choice, check_float
 from kac_gym.agents.critic_kind import CriticKind
-from kac_gym.agents.params_doc import document_common_params
+from kac_gym.agents.api.params_doc import document_common_params
 
 
 @register_agent_class
@@ -24,7 +25,7 @@ class ACAgent(BaseAgent):
     with the same actor and CMACs as KAC. ``objective="residual"`` (beyond
     the paper, an experiment's critic) takes the gradient of the Bellman
     residual instead, the objective of KAC's Kalman critic
-    (:mod:`kac_gym.agents.residual_td_critic`: ``e = gamma lambda e + dphi``).
+    (:mod:`kac_gym.agents.kernels.residual_td_critic`: ``e = gamma lambda e + dphi``).
 
     {env_param}
     :param critic_lr: the critic's step size (the paper does not give it; default 0.01)
@@ -45,9 +46,9 @@ class ACAgent(BaseAgent):
                 "objective": "td"}
 
     def _validate_own(self, h: dict) -> None:
-        h["critic_lr"] = _check_float("critic_lr", h["critic_lr"], 0.0, math.inf, low_open=True)
-        h["lam"] = _check_float("lam", h["lam"], 0.0, 1.0, low_open=False)
-        h["objective"] = _check_choice("objective", h.get("objective") or "td", ("td", "residual"))
+        h["critic_lr"] = check_float("critic_lr", h["critic_lr"], 0.0, math.inf, low_open=True)
+        h["lam"] = check_float("lam", h["lam"], 0.0, 1.0, low_open=False)
+        h["objective"] = check_choice("objective", h.get("objective") or "td", ("td", "residual"))
 
     @property
     def critic_kind(self) -> CriticKind:

@@ -15,12 +15,12 @@ from __future__ import annotations
 #: the common arguments, in the order of ``BaseAgent.__init__`` (``env`` excluded)
 COMMON_PARAMS = """\
 :param n_tilings: C, tilings of both CMACs (None: the env's preset, as for every argument
-    below that defaults to None; see :mod:`kac_gym.agents.presets`)
+    below that defaults to None; see :mod:`kac_gym.agents.api.presets`)
 :param n_partitions: M, partitions per input
 :param actor_cells: N of the actor's CMAC (with ``hashing="none"``: ignored, it is C (M+1)^n)
 :param critic_cells: N of the critic's CMAC (likewise)
 :param hashing: CMAC address mode, ``"paper"``, ``"mixed_radix"``, ``"hash"`` or ``"none"``
-    (:mod:`kac_gym.agents.cmac`)
+    (:mod:`kac_gym.agents.kernels.cmac`)
 :param tilings: ``"uniform"`` or ``"asymmetric"`` tiling offsets
 :param obs_low: lower CMAC input bounds, one per observation dimension (None: the preset's,
     else the observation space's)

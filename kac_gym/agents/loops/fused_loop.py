@@ -21,11 +21,11 @@ import functools
 
 import numpy as np
 
-from kac_gym.agents.actor import act, env_action
-from kac_gym.agents.agent_step import (FP_A_HIGH, FP_A_LOW, FP_ACTION_SCALE, FP_CLIP_AWARE, FP_K1, FP_K2,
-                                       FP_SIGMA_IS_VARIANCE, IP_K_A, IP_K_C, IP_M, IP_N_A, IP_N_C, learn_step,
+from kac_gym.agents.kernels.actor import act, env_action
+from kac_gym.agents.loops.step import (FP_A_HIGH, FP_A_LOW, FP_ACTION_SCALE, FP_CLIP_AWARE, FP_K1, FP_K2,
+                                       FP_SIGMA_IS_VARIANCE, IP_ADDR_CONST_A, IP_ADDR_CONST_C, IP_M, IP_N_A, IP_N_C, learn_step,
                                        specialized, unpack_hyper)
-from kac_gym.agents.cmac import HASHING_MODES, cmac_active_cells_pair
+from kac_gym.agents.kernels.cmac import HASHING_MODES, cmac_active_cells_pair
 from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.envs.acrobot_dynamics import acrobot_step
 from kac_gym.envs.cartpole_dynamics import cartpole_step
@@ -125,7 +125,7 @@ def run_trials_kernel(env_kind: int, kind: int, mode: int, random_actions: bool 
     """The compiled fused loop :func:`run_trials` of one env, critic kind and CMAC address mode.
 
     ``random_actions=True``: the loop of the random control
-    (:class:`~kac_gym.agents.controls.RandomAgent`): env actions uniform in
+    (:class:`~kac_gym.agents.api.controls.RandomAgent`): env actions uniform in
     [-1, 1] from ``agent_rng``, no learning (the agent's arrays are not
     touched; ``kind`` and ``mode`` are ignored).
 
@@ -173,10 +173,10 @@ def _run_trials_kernel(env_kind: int, kind: CriticKind, mode: int, random_action
         (if > 0). The eligibility trace of the traced critics
         (``CriticKind.has_trace``) is reset at every trial.
 
-        Each step is :func:`~kac_gym.agents.actor.act`, the env kernel and
-        :func:`~kac_gym.agents.agent_step.learn_step`, the step body of
+        Each step is :func:`~kac_gym.agents.kernels.actor.act`, the env kernel and
+        :func:`~kac_gym.agents.loops.step.learn_step`, the step body of
         ``learn()``. The hyperparameters come packed (``iparams`` /
-        ``fparams`` of :func:`~kac_gym.agents.agent_step.pack_params`,
+        ``fparams`` of :func:`~kac_gym.agents.loops.step.pack_params`,
         ``lparams`` the protocol) and are unpacked once, before the loops,
         so they stay in registers. The actor's and the critic's CMACs share
         their tiles (``low``, ``high``, ``offsets``, M and the closure's
@@ -216,8 +216,8 @@ def _run_trials_kernel(env_kind: int, kind: CriticKind, mode: int, random_action
         cast_reset_float32 = lparams[LP_CAST_RESET_FLOAT32] != 0
         first_reset_done = lparams[LP_FIRST_RESET_DONE] != 0
         M = iparams[IP_M]
-        K_a = iparams[IP_K_A]
-        K_c = iparams[IP_K_C]
+        addr_const_a = iparams[IP_ADDR_CONST_A]
+        addr_const_c = iparams[IP_ADDR_CONST_C]
         n_obs = state.shape[0]
         C_a = idx_a.shape[0]
         C_c = idx_c.shape[0]
@@ -227,7 +227,7 @@ def _run_trials_kernel(env_kind: int, kind: CriticKind, mode: int, random_action
         # caller), which are computed once for both
         # the mode as an int64 (not a literal type): the kernels' one compiled signature
         address_mode = np.int64(mode)
-        tiles = (M, N_a, N_c, address_mode, K_a, K_c)
+        tiles = (M, N_a, N_c, address_mode, addr_const_a, addr_const_c)
         env_steps = 0
         n_trials = 0
         traj_len = 0
@@ -242,7 +242,7 @@ def _run_trials_kernel(env_kind: int, kind: CriticKind, mode: int, random_action
                 support[0] = 0
             _observe(state, obs)
             if learning:
-                cmac_active_cells_pair(obs, low, high, offsets, M, N_a, N_c, address_mode, K_a, K_c,
+                cmac_active_cells_pair(obs, low, high, offsets, M, N_a, N_c, address_mode, addr_const_a, addr_const_c,
                                        idx_a, idx_c)
             steps = 0
             success = False

@@ -6,9 +6,10 @@ import math
 
 import numpy as np
 
-from kac_gym.agents.base_agent import BaseAgent, _check_float, register_agent_class
+from kac_gym.agents.api.base_agent import BaseAgent, register_agent_class
+from kac_gym.agents.api.validation import check_float
 from kac_gym.agents.critic_kind import CriticKind
-from kac_gym.agents.params_doc import document_common_params
+from kac_gym.agents.api.params_doc import document_common_params
 from kac_gym.agents.limits import check_full_covariance_cells
 
 
@@ -43,8 +44,8 @@ class FastAHCAgent(BaseAgent):
         return {"lam": preset.get("lam", 0.6)}
 
     def _validate_own(self, h: dict) -> None:
-        h["beta"] = _check_float("beta", h["beta"], 0.0, math.inf, low_open=True)
-        h["lam"] = _check_float("lam", h["lam"], 0.0, 1.0, low_open=False)
+        h["beta"] = check_float("beta", h["beta"], 0.0, math.inf, low_open=True)
+        h["lam"] = check_float("lam", h["lam"], 0.0, 1.0, low_open=False)
 
     def _init_parameters(self) -> None:
         super()._init_parameters()

@@ -6,11 +6,12 @@ import math
 
 import numpy as np
 
-from kac_gym.agents.base_agent import BaseAgent, _check_choice, _check_float, register_agent_class
-from kac_gym.agents.generic_preset import FULL_P_MAX_CELLS
+from kac_gym.agents.api.base_agent import BaseAgent, register_agent_class
+from kac_gym.agents.api.validation import check_choice, check_float
+from kac_gym.agents.api.generic_preset import FULL_P_MAX_CELLS
 from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.limits import check_full_covariance_cells
-from kac_gym.agents.params_doc import document_common_params
+from kac_gym.agents.api.params_doc import document_common_params
 
 COVARIANCES = ("full", "diagonal", "auto")
 
@@ -39,7 +40,7 @@ class KACAgent(BaseAgent):
         to large unhashed CMACs), or ``"auto"``: full up to
         ``FULL_P_MAX_CELLS`` critic cells, diagonal above
     :param lam: beyond the paper, KAC(lambda): the trace decay of the traced
-        observation row (:mod:`kac_gym.agents.kalman_lambda_critic`); 0 (the
+        observation row (:mod:`kac_gym.agents.kernels.kalman_lambda_critic`); 0 (the
         paper's presets) is the paper's critic
     :param process_noise: KAC(lambda)'s q (P += q I per step); 0: none
     {common_params}
@@ -64,10 +65,10 @@ class KACAgent(BaseAgent):
                 "process_noise": preset.get("process_noise", 0.0)}
 
     def _validate_own(self, h: dict) -> None:
-        h["beta"] = _check_float("beta", h["beta"], 0.0, math.inf, low_open=True)
-        h["covariance"] = _check_choice("covariance", h.get("covariance") or "full", COVARIANCES)
-        h["lam"] = _check_float("lam", h.get("lam") or 0.0, 0.0, 1.0, low_open=False)
-        h["process_noise"] = _check_float("process_noise", h.get("process_noise") or 0.0, 0.0, math.inf,
+        h["beta"] = check_float("beta", h["beta"], 0.0, math.inf, low_open=True)
+        h["covariance"] = check_choice("covariance", h.get("covariance") or "full", COVARIANCES)
+        h["lam"] = check_float("lam", h.get("lam") or 0.0, 0.0, 1.0, low_open=False)
+        h["process_noise"] = check_float("process_noise", h.get("process_noise") or 0.0, 0.0, math.inf,
                                           low_open=False)
 
     @property

@@ -23,9 +23,9 @@ Two kernels: ``kalman_lambda_td_update`` (full N x N covariance, O(N^2) per
 step, the trace is dense) and ``diagonal_kalman_lambda_td_update`` (only
 diag(P) = ``p_diag``, O(m) per step for the m nonzero entries of the trace,
 kept in a support list). The update given
-``P e`` is KAC's (:func:`~kac_gym.agents.kalman_critic.symmetric_kalman_update`,
-:func:`~kac_gym.agents.kalman_critic.diagonal_kalman_entry`), the trace the
-dphi trace of :mod:`kac_gym.agents.traces`. Both work in place and never
+``P e`` is KAC's (:func:`~kac_gym.agents.kernels.kalman_critic.symmetric_kalman_update`,
+:func:`~kac_gym.agents.kernels.kalman_critic.diagonal_kalman_entry`), the trace the
+dphi trace of :mod:`kac_gym.agents.kernels.traces`. Both work in place and never
 allocate; each has a readable dense NumPy twin ``*_reference``.
 """
 
@@ -33,10 +33,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from kac_gym.agents.kalman_critic import (diagonal_kalman_entry, symmetric_kalman_update,
+from kac_gym.agents.kernels.kalman_critic import (diagonal_kalman_entry, symmetric_kalman_update,
                                           symmetric_kalman_update_reference)
-from kac_gym.agents.td_error import td_error, td_error_reference
-from kac_gym.agents.traces import (dphi_trace_step, dphi_trace_step_reference, sparse_dphi_trace_step,
+from kac_gym.agents.kernels.td_error import td_error, td_error_reference
+from kac_gym.agents.kernels.traces import (dphi_trace_step, dphi_trace_step_reference, sparse_dphi_trace_step,
                                    sparse_dphi_trace_step_reference)
 from kac_gym.jit import kernel
 
@@ -81,7 +81,7 @@ def diagonal_kalman_lambda_td_update(v, p_diag, trace, support, idx, idx_next, r
     """One KAC(lambda) step with a diagonal covariance ``diag(p_diag)``, in place.
 
     ``support`` lists the nonzero entries of the trace (int64[N + 1], see
-    :mod:`kac_gym.agents.traces`; updated): the step costs O(m) for m of
+    :mod:`kac_gym.agents.kernels.traces`; updated): the step costs O(m) for m of
     them, plus O(N) when ``q > 0``. The sums run over the entries in
     ascending order, so the result is that of the dense loops over all N
     bit for bit. Returns delta (before the update).

@@ -34,9 +34,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from kac_gym.agents.sparse_dphi import dphi_rows
-from kac_gym.agents.td_error import td_error, td_error_reference
-from kac_gym.agents.traces import phi_trace_step, phi_trace_step_reference
+from kac_gym.agents.kernels.sparse_dphi import dphi_rows
+from kac_gym.agents.kernels.td_error import td_error, td_error_reference
+from kac_gym.agents.kernels.traces import phi_trace_step, phi_trace_step_reference
 from kac_gym.jit import kernel
 
 __all__ = ["rls_td_update", "rls_td_update_reference"]

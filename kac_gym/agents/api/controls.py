@@ -20,10 +20,10 @@ import time
 
 import numpy as np
 
-from kac_gym.agents.base_agent import TrialsResult, _reset_distribution, register_agent_class, seeded_streams
-from kac_gym.agents.fused_loop import (ENV_ACROBOT, ENV_CARTPOLE, protocol_params, run_trials_kernel,
-                                       trial_buffers)
-from kac_gym.agents.kac import KACAgent
+from kac_gym.agents.api.base_agent import register_agent_class, seeded_streams
+from kac_gym.agents.loops.fused_loop import protocol_params, run_trials_kernel, trial_buffers
+from kac_gym.agents.api.kac import KACAgent
+from kac_gym.agents.api.trials import TrialsResult, reset_distribution, trial_protocol
 from kac_gym.agents.limits import MAX_STEPS, MAX_TRIALS, check_int
 from kac_gym.jit import ensure_compiled
 
@@ -32,7 +32,7 @@ from kac_gym.jit import ensure_compiled
 class FrozenAgent(KACAgent):
     """No-learning control: KAC with ``alpha = 0`` and ``beta = 0`` (module docstring).
 
-    Takes every argument of :class:`~kac_gym.agents.kac.KACAgent` except
+    Takes every argument of :class:`~kac_gym.agents.api.kac.KACAgent` except
     ``alpha``, ``beta`` and ``covariance``, which it fixes (``TypeError`` if given).
     """
 
@@ -87,24 +87,17 @@ class RandomAgent:
     def learn_trials(self, max_trials: int, max_steps: int | None = None, stop_on_success: bool = True,
                      record_trajectory: bool = True, total_timesteps: int | None = None,
                      reset_options: dict | None = None) -> TrialsResult:
-        """The protocol of :meth:`BaseAgent.learn_trials <kac_gym.agents.base_agent.BaseAgent.learn_trials>`, with random actions."""
-        from kac_gym.envs import KACAcrobotEnv, KACCartPoleEnv
-
+        """The protocol of :meth:`BaseAgent.learn_trials <kac_gym.agents.api.base_agent.BaseAgent.learn_trials>`, with random actions."""
         if total_timesteps is not None:
             raise ValueError("RandomAgent.learn_trials does not take total_timesteps")
         base = self.env.unwrapped
-        if isinstance(base, KACCartPoleEnv):
-            env_kind, success_on_goal, default_steps = ENV_CARTPOLE, False, 12000
-        elif isinstance(base, KACAcrobotEnv):
-            env_kind, success_on_goal, default_steps = ENV_ACROBOT, True, 300
-        else:
-            raise ValueError(f"RandomAgent.learn_trials runs KACCartPole-v0 / KACAcrobot-v0 only, not {base!r}")
+        env_kind, success_on_goal, default_steps = trial_protocol(base, "RandomAgent.learn_trials")
         if not (np.all(self.action_space.low == -1.0) and np.all(self.action_space.high == 1.0)):
             raise ValueError("RandomAgent expects the envs' Box(-1, 1) action space")
         max_trials = check_int("max_trials", max_trials, maximum=MAX_TRIALS)
         max_steps = check_int("max_steps", default_steps if max_steps is None else max_steps,
                                maximum=MAX_STEPS)
-        low, high, draw, cast32 = _reset_distribution(env_kind, base, reset_options)
+        low, high, draw, cast32 = reset_distribution(env_kind, base, reset_options)
         if self._env_seed is not None:
             self.env.reset(seed=self._env_seed, options=reset_options)
             self._env_seed = None

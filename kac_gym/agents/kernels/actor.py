@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from kac_gym.agents.cmac import clip_scalar
+from kac_gym.agents.kernels.cmac import clip_scalar
 from kac_gym.jit import kernel
 
 __all__ = [

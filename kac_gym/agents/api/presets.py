@@ -2,7 +2,7 @@
 
 ``KACAgent(env)`` looks up the preset of the env it is given: the cart-pole
 preset on ``KACCartPole-v0``, the acrobot preset on ``KACAcrobot-v0`` and the
-generic preset of :mod:`kac_gym.agents.generic_preset` (with the observation
+generic preset of :mod:`kac_gym.agents.api.generic_preset` (with the observation
 space's bounds as CMAC ranges) on any other env. Every value can be overridden by a keyword argument.
 
 Where the paper is silent or ambiguous, the presets are the *documented best
@@ -68,8 +68,8 @@ ACROBOT_PRESET: dict = {
 }
 
 #: Any other env: the generic preset, chosen by measurement off the paper's tasks
-#: (:mod:`kac_gym.agents.generic_preset`).
-from kac_gym.agents.generic_preset import GENERIC_PRESET, generic_preset  # noqa: E402
+#: (:mod:`kac_gym.agents.api.generic_preset`).
+from kac_gym.agents.api.generic_preset import GENERIC_PRESET, generic_preset  # noqa: E402
 
 
 def preset_for(env) -> dict:

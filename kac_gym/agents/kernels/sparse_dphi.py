@@ -2,20 +2,22 @@
 
 phi(s) is the list of the C active cells of s (a cell hit twice counts
 twice), and phi(s') = 0 at a terminal; so dphi has at most 2C nonzeros and
-is never formed densely. Shared by the KAC and Fast-AHC critics.
+is never formed densely. Shared by the KAC and Fast-AHC critics; the twins
+(``*_reference``) form it densely (:func:`dense_dphi`).
 """
 
 from __future__ import annotations
 
+import numpy as np
+
 from kac_gym.jit import kernel
 
-
-__all__ = ["dphi_rows", "dphi_dot"]
+__all__ = ["dense_dphi", "dphi_dot", "dphi_dot_reference", "dphi_rows", "dphi_rows_reference"]
 
 
 @kernel
 def dphi_rows(P, idx, idx_next, gamma, terminal, out):
-    """``out = dphi' P``: the sum of P's rows of s' cells minus gamma times those of s'.
+    """``out = dphi' P``: the sum of P's rows of the cells of s, minus gamma times those of the cells of s'.
 
     Equals ``P dphi`` when P is symmetric. Runs over all ``P.shape[1]``
     columns (padded columns included); ``out`` needs that length.
@@ -45,3 +47,22 @@ def dphi_dot(x, idx, idx_next, gamma, terminal):
         for k in range(idx_next.shape[0]):
             total -= gamma * x[idx_next[k]]
     return total
+
+
+def dense_dphi(N, idx, idx_next, gamma, terminal) -> np.ndarray:
+    """dphi = phi(s) - gamma phi(s') as a dense vector (phi(s') = 0 at a terminal)."""
+    dphi = np.zeros(N)
+    np.add.at(dphi, idx, 1.0)
+    if not terminal:
+        np.add.at(dphi, idx_next, -gamma)
+    return dphi
+
+
+def dphi_rows_reference(P, idx, idx_next, gamma, terminal, out) -> None:
+    """Twin of :func:`dphi_rows`."""
+    out[: P.shape[1]] = dense_dphi(P.shape[0], idx, idx_next, gamma, terminal) @ P
+
+
+def dphi_dot_reference(x, idx, idx_next, gamma, terminal) -> float:
+    """Twin of :func:`dphi_dot`."""
+    return float(dense_dphi(x.shape[0], idx, idx_next, gamma, terminal) @ x)

@@ -1,6 +1,6 @@
 """The generic preset: the agents' settings on any env that is not one of the paper's two.
 
-The paper's presets (:mod:`kac_gym.agents.presets`) are tuned to its tasks:
+The paper's presets (:mod:`kac_gym.agents.api.presets`) are tuned to its tasks:
 a printed 1-D CMAC address, 30 / 80 cells, alpha summed over the active
 tilings and rewards of 0 / -1. Off those tasks they learn nothing (issue 13).
 This preset was chosen by measurement on Pendulum-v1 and
@@ -14,9 +14,9 @@ MountainCarContinuous-v0 (``benchmarks/README.md``, "Beyond the paper"):
 - a running TD-error scale for the actor (``td_scale_rate``), constant
   exploration (``k2 = 0``: sigma = k1 / 2, a standard deviation), and a
   clipping-aware actor update (``clip_aware``), see
-  :mod:`kac_gym.agents.actor` and :mod:`kac_gym.agents.td_error`;
+  :mod:`kac_gym.agents.kernels.actor` and :mod:`kac_gym.agents.kernels.td_error`;
 - critics with eligibility traces: AC's TD(lambda), Fast-AHC's
-  RLS-TD(lambda), KAC(lambda) (:mod:`kac_gym.agents.kalman_lambda_critic`).
+  RLS-TD(lambda), KAC(lambda) (:mod:`kac_gym.agents.kernels.kalman_lambda_critic`).
 
 ``ADAPTATION_DEFAULTS`` are the values of the paper (every adaptation off);
 the paper presets never set them, so their results are unchanged.

@@ -1,0 +1,88 @@
+"""The agents' input checks: one-line ``ValueError`` messages naming the argument at fault."""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import gymnasium as gym
+import numpy as np
+
+from kac_gym.agents.limits import MAX_TIMESTEPS, check_int
+
+__all__ = ["check_box", "check_choice", "check_float", "check_timesteps", "finite_observation",
+           "resolve_ranges"]
+
+
+def check_float(name: str, value, low: float, high: float, low_open: bool, high_open: bool = False) -> float:
+    try:
+        finite = not isinstance(value, bool) and isinstance(value, numbers.Real) and math.isfinite(value)
+    except OverflowError:  # an int too large for a float
+        finite = False
+    if not finite:
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    value = float(value)
+    bad_low = value <= low if low_open else value < low
+    bad_high = value >= high if high_open else value > high
+    if bad_low or bad_high:
+        lo, hi = "(" if low_open else "[", ")" if high_open else "]"
+        raise ValueError(f"{name} must be in {lo}{low}, {high}{hi}, got {value!r}")
+    return value
+
+
+def check_timesteps(name: str, value) -> int:
+    """A step count >= 0: an integer, or an integral float as SB3 users write it (``1e5``)."""
+    if isinstance(value, numbers.Real) and not isinstance(value, (bool, numbers.Integral)):
+        if not (math.isfinite(value) and float(value).is_integer()):
+            raise ValueError(f"{name} must be a whole number of steps, got {value!r}")
+        value = int(value)
+    return check_int(name, value, minimum=0, maximum=MAX_TIMESTEPS)
+
+
+def check_choice(name: str, value, choices) -> str:
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {list(choices)}, got {value!r}")
+    return value
+
+
+def check_box(name: str, space) -> gym.spaces.Box:
+    if not isinstance(space, gym.spaces.Box):
+        raise ValueError(f"{name} must be a gymnasium.spaces.Box, got {type(space).__name__}")
+    if len(space.shape) != 1:
+        raise ValueError(f"{name} must be 1-D, got shape {space.shape}")
+    return space
+
+
+def resolve_ranges(obs_space, low, high, n):
+    """The CMAC input ranges: ``obs_low`` / ``obs_high`` as given, else the observation space's (finite) bounds."""
+    if low is None:
+        low = obs_space.low
+    if high is None:
+        high = obs_space.high
+    low = np.asarray(low, dtype=np.float64)
+    high = np.asarray(high, dtype=np.float64)
+    for name, arr in (("obs_low", low), ("obs_high", high)):
+        if arr.shape != (n,):
+            raise ValueError(f"{name} must have one value per observation dimension ({n}), got shape {arr.shape}")
+        # Gymnasium spaces often write "unbounded" as +-float32 max
+        if not np.all(np.isfinite(arr)) or np.any(np.abs(arr) >= np.finfo(np.float32).max):
+            raise ValueError(
+                f"{name} is not finite ({arr.tolist()}): the observation space is unbounded, so pass "
+                f"explicit CMAC input ranges obs_low=[...] and obs_high=[...] ({n} values each)")
+    if not np.all(low < high):
+        raise ValueError(f"obs_low must be < obs_high elementwise, got {low.tolist()} and {high.tolist()}")
+    return [float(x) for x in low], [float(x) for x in high]
+
+
+def finite_observation(obs) -> np.ndarray:
+    """``obs`` as float64, or ``ValueError`` if it is not finite (learn() never trains on NaN).
+
+    The test is ``isfinite(sum(obs))`` (a NaN or an infinity makes the sum
+    non-finite; a float64 sum of float32 values can not overflow), a single
+    cheap reduction: it runs once per ``learn()`` step.
+    """
+    obs64 = np.asarray(obs, dtype=np.float64)
+    if not math.isfinite(obs64.sum()) and not np.isfinite(obs64).all():
+        raise ValueError(f"the env returned a non-finite observation {obs64.tolist()}; "
+                         f"learning stopped (check the env's dynamics and constants)")
+    return obs64

@@ -1,0 +1,1 @@
+"""Compiled loops over the kernels: the one step body and the fused trial loop."""
