@@ -182,8 +182,9 @@ CASES = {name[len("case_"):]: fn for name, fn in globals().items() if name.start
 
 def _kernel_and_twin(name):
     for module in KERNEL_MODULES:
-        if hasattr(module, name):
-            return getattr(module, name), getattr(module, f"{name}_reference")
+        kernel = getattr(module, name, None)
+        if kernel is not None and kernel.py_func.__module__ == module.__name__:
+            return kernel, getattr(module, f"{name}_reference")
     raise AssertionError(f"no module holds {name}")
 
 

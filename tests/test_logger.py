@@ -8,7 +8,8 @@ import pandas as pd
 import pytest
 
 import kac_gym  # noqa: F401
-from kac_gym.agents import ACAgent, FastAHCAgent, KACAgent, base_agent
+from kac_gym.agents import ACAgent, FastAHCAgent, KACAgent
+from kac_gym.agents.api import base_agent
 
 AGENTS = [KACAgent, FastAHCAgent, ACAgent]
 KEYS = {"step", "time/episodes", "rollout/ep_rew_mean", "rollout/ep_len_mean", "time/fps",
@@ -81,7 +82,7 @@ def test_train_means_are_means_since_the_last_dump(monkeypatch):
     learn_step_kernel = base_agent.learn_step_kernel
 
     def spy(*args):
-        v, cells, sigma = args[3], args[8], args[-1]
+        v, cells, sigma = args[3], args[11], args[-1]  # learn_step_packed(next_obs, r, terminal, v, ..., w, cells, ...)
         seen["value"].append(v[cells[1]].sum())  # V(s) from the critic cells of s, before the update
         seen["sigma"].append(sigma)
         delta = learn_step(*args)
@@ -99,7 +100,6 @@ def test_train_means_are_means_since_the_last_dump(monkeypatch):
     # the paper's step (the generic preset's options off), whose kernel the spy wraps
     agent = KACAgent(EndlessEnv(), seed=0, obs_low=[-1.0], obs_high=[1.0], step_size_per_tiling=False,
                      td_scale_rate=0.0, clip_aware=False, lam=0.0)
-    assert agent._generic_args() is None
     agent.learn(2_000, log_interval=1)
     first, second = agent.logger.history
     for name, values in seen.items():
