@@ -6,7 +6,7 @@ cached on disk (``cache=True``). Callers get its code inlined by LLVM
 IR inlining (``inline="always"``), which re-translates and re-types the
 callee at every call site: the nested IR inlining of the first release made
 the fused loop take ~28 s to compile from an empty cache (see
-docs/ARCHITECTURE.md, "Compile time"). LLVM inlining gives the same hot loop
+benchmarks/REPLICATION.md, "Engineering measurements"). LLVM inlining gives the same hot loop
 while each kernel's numba pipeline runs once and its cached machine code is
 shared by ``learn()`` and every specialization of the fused loop.
 
