@@ -9,7 +9,7 @@ import pytest
 
 import kac_gym  # noqa: F401
 from kac_gym import ACAgent, FastAHCAgent, FrozenAgent, KACAgent
-from kac_gym.agents.sb3_signature import POLICY
+from kac_gym.agents.api.sb3_signature import POLICY
 
 AGENTS = [KACAgent, FastAHCAgent, ACAgent, FrozenAgent]
 

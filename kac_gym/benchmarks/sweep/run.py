@@ -104,8 +104,8 @@ class SweepStore:
 def _full_covariance_cells(cell: Cell, env) -> int | None:
     """Critic cells of a full-P critic (None for a diagonal / step-size critic)."""
     from kac_gym.agents import ALGOS
-    from kac_gym.agents.generic_preset import FULL_P_MAX_CELLS
-    from kac_gym.agents.presets import preset_for
+    from kac_gym.agents.api.generic_preset import FULL_P_MAX_CELLS
+    from kac_gym.agents.api.presets import preset_for
 
     if cell.algo in ("ac", "random", "frozen"):  # a step-size critic, no critic, a diagonal P
         return None
