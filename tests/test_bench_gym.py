@@ -74,3 +74,12 @@ def test_plot_command_redraws_a_gym_folder(tmp_path):
     assert not (tmp_path / "gym_learning_curve.png").exists()  # --no-plots
     run_cli("plot", tmp_path, "--quiet")
     assert (tmp_path / "gym_learning_curve.png").exists()
+
+
+def test_gym_records_the_env_entries_in_its_protocol(tmp_path):
+    import json
+
+    run_cli(*TINY, "--runs", 1, "--algos", "kac,ac", "--out", tmp_path)
+    protocol = json.loads((tmp_path / "config.json").read_text())["commands"]["gym"]["protocol"]
+    assert protocol["env_entry_kac"] == {"gamma": 0.95}
+    assert "env_entry_ac" not in protocol   # no AC entry for Pendulum-v1

@@ -16,3 +16,9 @@ def test_tensorboard_extra_in_all():
     extras = PYPROJECT["project"]["optional-dependencies"]
     assert any(req.startswith("tensorboard") for req in extras["tensorboard"])
     assert "tensorboard" in extras["all"][0].split("[")[1].rstrip("]").split(",")
+
+
+def test_hyperparameter_files_shipped():
+    assert "hyperparams/*.toml" in PYPROJECT["tool"]["setuptools"]["package-data"]["kac_gym"]
+    for name in ("kac.toml", "fast_ahc.toml", "ac.toml"):
+        assert resources.files("kac_gym").joinpath("hyperparams", name).is_file()

@@ -44,10 +44,11 @@ from kac_gym.agents.generic_step import (act_generic_packed, learn_step_generic,
                                          policy_generic_packed)
 from kac_gym.agents.logger import Logger, check_tensorboard_log, configure_sb3_logger
 from kac_gym.agents.params_doc import document_common_params
-from kac_gym.agents.presets import preset_for
 from kac_gym.agents.limits import (MAX_CELLS, MAX_OBS_DIM, MAX_PARTITIONS, MAX_STEPS, MAX_TILINGS,
                                   MAX_TIMESTEPS, MAX_TRIALS, check_int)
 from kac_gym.agents.serialization import check_covariance, open_agent_zip, write_agent_zip
+from kac_gym.hyperparams.lookup import env_preset
+from kac_gym.hyperparams.obs_ranges import observation_ranges
 from kac_gym.jit import ensure_compiled
 
 SIGMA_READINGS = ("std", "variance")
@@ -165,7 +166,7 @@ class BaseAgent:
     def __init__(self, env, *, n_tilings: int | None = None, n_partitions: int | None = None,
                  actor_cells: int | None = None, critic_cells: int | None = None,
                  hashing: str | None = None, tilings: str | None = None,
-                 obs_low=None, obs_high=None, alpha: float | None = None,
+                 obs_low=None, obs_high=None, obs_range: str | None = None, alpha: float | None = None,
                  k1: float | None = None, k2: float | None = None, gamma: float | None = None,
                  sigma_reading: str | None = None, action_scale: float | None = None,
                  seed: int | None = None, verbose: int = 0, tensorboard_log: str | None = None,
@@ -179,11 +180,11 @@ class BaseAgent:
                       critic_cells=critic_cells, hashing=hashing, tilings=tilings,
                       obs_low=obs_low, obs_high=obs_high, alpha=alpha, k1=k1, k2=k2, gamma=gamma,
                       sigma_reading=sigma_reading, action_scale=action_scale)
-        preset = preset_for(env)
-        per_agent = preset.pop("per_agent", {}).get(type(self).__name__, {})  # generic preset only
-        preset = {"hashing": "paper", "tilings": "uniform", **ADAPTATION_DEFAULTS, **preset, **per_agent}
+        # the paper / generic preset, then the env's entry of kac_gym/hyperparams/<algo>.toml
+        preset = {"hashing": "paper", "tilings": "uniform", **ADAPTATION_DEFAULTS, **env_preset(env, type(self))}
         given = {k: v for k, v in {**common, **own}.items() if v is not None}
-        merged = {**preset, **self._own_defaults(preset), **given}
+        merged = {**preset, **self._own_defaults(preset), **given,  # then the CMAC ranges' rules
+                  **observation_ranges(env, preset, given, obs_range, seed, type(self).__name__)}
         hyper = {k: merged.get(k) for k in dict.fromkeys((*common, *own, *ADAPTATION_DEFAULTS))}
         self._setup(env.observation_space, env.action_space, hyper, seed, verbose)
         self.tensorboard_log = check_tensorboard_log(tensorboard_log)

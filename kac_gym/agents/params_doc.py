@@ -22,9 +22,12 @@ COMMON_PARAMS = """\
 :param hashing: CMAC address mode, ``"paper"``, ``"mixed_radix"``, ``"hash"`` or ``"none"``
     (:mod:`kac_gym.agents.cmac`)
 :param tilings: ``"uniform"`` or ``"asymmetric"`` tiling offsets
-:param obs_low: lower CMAC input bounds, one per observation dimension (None: the preset's,
-    else the observation space's)
+:param obs_low: lower CMAC input bounds, one per observation dimension (None: the preset's or the
+    env's entry of ``kac_gym/hyperparams/<algo>.toml``, else the observation space's)
 :param obs_high: upper CMAC input bounds
+:param obs_range: None (the ranges above: given, else the env's preset or entry of
+    ``kac_gym/hyperparams``, else the observation space's) or ``"warmup"``: estimated from
+    10000 random-policy steps, seeded by ``seed`` (:mod:`kac_gym.hyperparams.obs_ranges`)
 :param alpha: actor learning rate (eq. 13)
 :param k1: exploration scale (eq. 12)
 :param k2: exploration slope (eq. 12)

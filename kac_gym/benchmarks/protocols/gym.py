@@ -269,6 +269,7 @@ def plan(args, request) -> TableRun:
                 "seed": args.seed, "algos": request.algos, "agent_args": request.agent_args,
                 "env_args": request.env_args}
     protocol.update({f"hyperparams_{a}": request.hyperparams[a] for a in request.sb3_algos})
+    protocol.update(env_entries(args.env, request.env_args, request.our_algos))
     out = request.out
     merged = _extensible(out, protocol)
     return TableRun(
@@ -284,6 +285,28 @@ def plan(args, request) -> TableRun:
         warm_algos=[], file_algos=canonical_order(merged["algos"]),
         resume_protocol=_extensible(out, protocol, for_check=True),
         plot=plot_folder, with_sb3=bool(request.sb3_algos))
+
+
+def env_entries(env_id: str, env_args: dict, algos: list[str]) -> dict:
+    """``{"env_entry_<algo>": entry}`` of our algorithms that have an entry for the env.
+
+    The entries of ``kac_gym/hyperparams/<algo>.toml`` decide the results as
+    the SB3 hyperparameters do, so they are part of the protocol: resuming a
+    folder after an entry changed is refused. Algorithms without an entry
+    add no key (folders made before the files existed resume as before).
+    """
+    import gymnasium as gym
+
+    from kac_gym.agents import ALGOS, CONTROLS
+    from kac_gym.hyperparams.lookup import entry_for
+
+    env = gym.make(env_id, **env_args)
+    try:
+        classes = {a: ALGOS.get(a) or CONTROLS.get(a) for a in algos}
+        found = {a: entry_for(env, cls) for a, cls in classes.items() if hasattr(cls, "_own_hyperparameters")}
+    finally:
+        env.close()
+    return {f"env_entry_{a}": entry for a, entry in found.items() if entry is not None}
 
 
 def plot_folder(out) -> list:
