@@ -22,3 +22,9 @@ def test_hyperparameter_files_shipped():
     assert "hyperparams/*.toml" in PYPROJECT["tool"]["setuptools"]["package-data"]["kac_gym"]
     for name in ("kac.toml", "fast_ahc.toml", "ac.toml"):
         assert resources.files("kac_gym").joinpath("hyperparams", name).is_file()
+
+
+def test_tune_extra_in_all():
+    extras = PYPROJECT["project"]["optional-dependencies"]
+    assert any(req.startswith("optuna") for req in extras["tune"])
+    assert "tune" in extras["all"][0].split("[")[1].rstrip("]").split(",")

@@ -110,6 +110,14 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar, log lines only")
     p.set_defaults(handler=_lazy("kac_gym.benchmarks.sweep.run", "sweep_command"), parser=p)
 
+    p = sub.add_parser("tune", help="Optuna over one agent's hyperparameters on one Gymnasium env "
+                                    "(selection seeds; writes a hyperparameter-file entry)")
+    if command in (None, "tune"):  # imported only for its own command (or the full --help)
+        from kac_gym.benchmarks.tune.run import add_arguments as add_tune_arguments
+
+        add_tune_arguments(p)
+    p.set_defaults(handler=_lazy("kac_gym.benchmarks.tune.run", "tune_command"), parser=p)
+
     p = sub.add_parser("energy", help="the unforced acrobot's total energy over a trial, "
                                       "per integrator (why the integrator matters)")
     p.add_argument("--theta1", type=float, default=0.3,
