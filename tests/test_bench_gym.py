@@ -83,3 +83,42 @@ def test_gym_records_the_env_entries_in_its_protocol(tmp_path):
     protocol = json.loads((tmp_path / "config.json").read_text())["commands"]["gym"]["protocol"]
     assert protocol["env_entry_kac"] == {"gamma": 0.95}
     assert "env_entry_ac" not in protocol   # no AC entry for Pendulum-v1
+
+
+def test_gym_refuses_to_resume_runs_made_with_another_entry(tmp_path, capsys, monkeypatch):
+    from bench_helpers import usage_error
+    from kac_gym.hyperparams import lookup
+
+    real = lookup.env_entry
+    monkeypatch.setattr(lookup, "env_entry", lambda name, env_id: None)   # runs made without the entry
+    run_cli(*TINY, "--runs", 1, "--algos", "kac", "--out", tmp_path)
+    monkeypatch.setattr(lookup, "env_entry", real)
+    err = usage_error(capsys, *TINY, "--runs", 2, "--algos", "kac", "--out", tmp_path)
+    assert 'env_entry_kac: null in the folder, {"gamma": 0.95} now' in err
+
+
+def test_gym_refuses_multidimensional_actions_for_our_agents(tmp_path, capsys):
+    from bench_helpers import usage_error
+
+    for env_id, module in (("Reacher-v5", "mujoco"), ("LunarLanderContinuous-v3", "Box2D")):
+        pytest.importorskip(module)
+        err = usage_error(capsys, *TINY[:1], "--env", env_id, "--algos", "kac,ppo", "--out", tmp_path / env_id,
+                          "--quiet")
+        assert f"--env '{env_id}': action_space must have shape (1,) (one continuous action), got (2,)" in err
+        assert "sac,ppo" in err
+
+
+def test_gym_on_inverted_pendulum_with_controls(tmp_path):
+    import json
+
+    pytest.importorskip("mujoco")
+    from kac_gym.benchmarks.protocols.gym import default_target
+
+    assert default_target("InvertedPendulum-v5") == 950.0 and default_target("Pendulum-v1") == -250.0
+    run_cli("gym", "--env", "InvertedPendulum-v5", "--algos", "kac,random,frozen", "--runs", 1, "--budget", 200,
+            "--eval-every", 100, "--eval-episodes", 2, "--workers", 1, "--quiet", "--no-plots", "--out", tmp_path)
+    runs = read(tmp_path, "gym_runs.csv")
+    assert list(runs["algo"]) == ["kac", "frozen", "random"] and (runs["trials"] == 2).all()
+    protocol = json.loads((tmp_path / "config.json").read_text())["commands"]["gym"]["protocol"]
+    assert protocol["target"] == 950.0 and len(protocol["env_entry_kac"]["obs_low"]) == 4
+    assert protocol["env_entry_frozen"] == protocol["env_entry_kac"] and "env_entry_random" not in protocol

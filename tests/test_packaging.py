@@ -28,3 +28,9 @@ def test_tune_extra_in_all():
     extras = PYPROJECT["project"]["optional-dependencies"]
     assert any(req.startswith("optuna") for req in extras["tune"])
     assert "tune" in extras["all"][0].split("[")[1].rstrip("]").split(",")
+
+
+def test_mujoco_and_box2d_extras_in_all():
+    extras = PYPROJECT["project"]["optional-dependencies"]
+    assert extras["mujoco"] == ["gymnasium[mujoco]>=1.0"] and extras["box2d"] == ["gymnasium[box2d]>=1.0"]
+    assert {"mujoco", "box2d"} <= set(extras["all"][0].split("[")[1].rstrip("]").split(","))

@@ -17,6 +17,13 @@ seed). The mean of those episode returns is one point of the learning curve.
   evaluations (the episode in progress continues), then ``predict(...,
   deterministic=True)`` (the actor's mean, eq. 10; no noise is drawn, so the
   evaluation does not change the training stream);
+- the no-learning controls (``--algos frozen,random``): ``frozen`` is KAC
+  with alpha = beta = 0 (it runs ``learn()`` and learns nothing; its
+  deterministic action is the actor's mean 0, the middle of the action
+  box); ``random`` is not trained and acts uniformly at random in the
+  evaluations too (its own seeded stream);
+- the agents' multi-dimensional actions are not supported: an env with an
+  action of more than one dimension is refused for them (SB3 runs it);
 - SB3: one ``learn(budget)`` with a callback that evaluates every
   ``eval_every`` steps; ``normalize = true`` in the hyperparameter file wraps
   the training env in ``VecNormalize`` (the zoo setting), and the evaluation
@@ -35,6 +42,7 @@ import numpy as np
 from kac_gym.benchmarks.checks import UsageError
 from kac_gym.benchmarks.execution import Job, RunResult, TableRun
 from kac_gym.benchmarks.store import OutputSpec
+from kac_gym.hyperparams.obs_ranges import ACTION_SHAPE
 
 DEFAULT_ALGOS = "kac,fast-ahc,ac,sac,ppo"
 
@@ -50,6 +58,19 @@ GYM_OUTPUT = OutputSpec(prefix=GYM_PREFIX, run_columns=RUN_COLUMNS, trial_column
 DEFAULT_TARGETS = {"Pendulum-v1": -250.0, "MountainCarContinuous-v0": 90.0}
 #: base of the evaluation episodes' reset seeds (run seeds are ``run_seed`` uint32 draws)
 EVAL_SEED_BASE = 2**32
+
+
+def default_target(env_id: str) -> float | None:
+    """``--target``'s default: :data:`DEFAULT_TARGETS`, else the env spec's ``reward_threshold``."""
+    if env_id in DEFAULT_TARGETS:
+        return DEFAULT_TARGETS[env_id]
+    import gymnasium as gym
+
+    try:
+        threshold = gym.spec(env_id).reward_threshold
+    except gym.error.Error:
+        return None
+    return None if threshold is None else float(threshold)
 
 
 def eval_seeds(base_seed: int, episodes: int) -> list[int]:
@@ -134,7 +155,8 @@ def _learn_kac(job: Job, env, eval_env, seeds, params, log: EvalLog):
     while done < budget:
         chunk = min(every, budget - done)
         t0 = time.perf_counter()
-        agent.learn(chunk, reset_num_timesteps=(done == 0))
+        if hasattr(agent, "learn"):  # the random control has nothing to learn
+            agent.learn(chunk, reset_num_timesteps=(done == 0))
         train_wall += time.perf_counter() - t0
         done += chunk
         log.add(done, *evaluate(policy, eval_env, seeds), train_wall)
@@ -199,7 +221,8 @@ def add_arguments(p) -> None:
                    help="deterministic evaluation episodes, held-out seeds (default: 10)")
     p.add_argument("--target", type=float, default=None,
                    help="evaluation return that counts as reached (default: -250 on "
-                        "Pendulum-v1, 90 on MountainCarContinuous-v0, none otherwise)")
+                        "Pendulum-v1, 90 on MountainCarContinuous-v0, else the env spec's "
+                        "reward_threshold, e.g. 950 on InvertedPendulum-v5)")
     p.add_argument("--hyperparams", default=None,
                    help="SB3 hyperparameter file (default: the committed kac_gym/benchmarks/sb3_hyperparams.toml)")
 
@@ -215,11 +238,11 @@ def counts(args) -> dict:
 
 
 def known_algos() -> list[str]:
-    """SB3's algorithms and the kac_gym agents."""
-    from kac_gym.agents import ALGOS
+    """SB3's algorithms, the kac_gym agents and the no-learning controls."""
+    from kac_gym.agents import ALGOS, CONTROLS
     from kac_gym.benchmarks.protocols.sb3_models import SB3_ALGOS
 
-    return [*SB3_ALGOS, *ALGOS]
+    return [*SB3_ALGOS, *ALGOS, *CONTROLS]
 
 
 def hyperparams_env(args) -> str:
@@ -231,12 +254,20 @@ def env_factory(args, env_args: dict):
     """The env of every run, after checking that it exists and has Box spaces."""
     import gymnasium as gym
 
-    _check_env(args.env, env_args)
+    from kac_gym.agents import ALGOS, CONTROLS
+
+    ours = [a.strip().lower() for a in args.algos.split(",") if a.strip().lower() in {*ALGOS, *CONTROLS}]
+    _check_env(args.env, env_args, ours)
     return lambda: gym.make(args.env, **env_args)
 
 
-def _check_env(env_id: str, env_args: dict):
-    """The env exists and has a Box observation and a Box action."""
+def _check_env(env_id: str, env_args: dict, ours: list[str] | None = None):
+    """The env exists and has a Box observation and a Box action; one action dimension for ``ours``.
+
+    ``ours``: the kac_gym agents and controls asked for; their actor has one
+    action dimension, so a multi-dimensional action (``Reacher-v5``,
+    ``LunarLanderContinuous-v3``) is refused for them, with the agents' error.
+    """
     import gymnasium as gym
 
     import kac_gym  # noqa: F401
@@ -252,6 +283,11 @@ def _check_env(env_id: str, env_args: dict):
         if not isinstance(env.observation_space, gym.spaces.Box):
             raise UsageError(f"--env {env_id!r} has a {type(env.observation_space).__name__} "
                              "observation space; kac-bench gym needs a Box observation")
+        if ours and env.action_space.shape != ACTION_SHAPE:
+            raise UsageError(f"--env {env_id!r}: action_space must have shape (1,) (one continuous "
+                             f"action), got {env.action_space.shape}: the kac_gym agents "
+                             f"({', '.join(ours)}) have a one-dimensional actor; run SB3 "
+                             f"algorithms only on this env (e.g. --algos sac,ppo)")
     finally:
         env.close()
 
@@ -261,7 +297,7 @@ def plan(args, request) -> TableRun:
     from kac_gym.benchmarks.protocols.gym_report import format_gym_table, summarize_gym
 
     every = _eval_every(args)
-    target = args.target if args.target is not None else DEFAULT_TARGETS.get(args.env)
+    target = args.target if args.target is not None else default_target(args.env)
     # SB3 hyperparameters are recorded per algorithm so that adding algorithms
     # to a folder (an allowed extension) keeps the stored ones comparable
     protocol = {"command": "gym", "env": args.env, "runs": args.runs, "budget": args.budget,
@@ -321,12 +357,23 @@ def canonical_order(algos: list[str]) -> list[str]:
     from kac_gym.agents import ALGOS
     from kac_gym.benchmarks.protocols.sb3_models import SB3_ALGOS
 
-    known = [*ALGOS, *SB3_ALGOS]
+    from kac_gym.agents import CONTROLS
+
+    known = [*ALGOS, *CONTROLS, *SB3_ALGOS]
     return sorted(algos, key=lambda a: (known.index(a) if a in known else len(known), a))
 
 
+def _algo_of(key: str) -> str:
+    """The algorithm of a per-algorithm protocol key (``hyperparams_sac`` -> ``sac``)."""
+    return key.split("_", 1)[1] if key.startswith("hyperparams_") else key[len("env_entry_"):]
+
+
 def _extensible(out, protocol: dict, for_check: bool = False) -> dict:
-    """Keep SB3 hyperparameter entries of algorithms already in the folder but not asked now.
+    """Keep SB3 hyperparameters and file entries of algorithms already in the folder but not asked now.
+
+    (Per algorithm: ``hyperparams_<algo>``, ``env_entry_<algo>``. An algorithm
+    already in the folder is compared as usual, so its entry changing, or
+    appearing where its runs had none, refuses the resume.)
 
     Adding or leaving out algorithms must not look like a protocol change:
     the entries of algorithms already in the folder are compared as usual, and
@@ -342,13 +389,15 @@ def _extensible(out, protocol: dict, for_check: bool = False) -> dict:
     if entry is None:
         return protocol
     stored = entry["protocol"]
-    merged = dict(protocol)
-    if for_check:
-        merged = {k: v for k, v in merged.items() if not k.startswith("hyperparams_") or k in stored}
-    for key, value in stored.items():
-        if key.startswith("hyperparams_") and key not in merged:
-            merged[key] = value
     stored_algos = stored.get("algos") or []
+    per_algo = ("hyperparams_", "env_entry_")
+    merged = dict(protocol)
+    if for_check:  # an algorithm new to the folder: its entries are recorded, not compared
+        merged = {k: v for k, v in merged.items()
+                  if not k.startswith(per_algo) or k in stored or _algo_of(k) in stored_algos}
+    for key, value in stored.items():
+        if key.startswith(per_algo) and key not in merged:
+            merged[key] = value
     if isinstance(stored.get("runs"), int):
         merged["runs"] = max(stored["runs"], protocol["runs"])  # fewer runs of some algorithms: fine
     merged["algos"] = [*stored_algos, *[a for a in protocol["algos"] if a not in stored_algos]]
