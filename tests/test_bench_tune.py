@@ -27,6 +27,8 @@ def test_tune_is_reproducible_from_its_seed_and_resumes(tmp_path, capsys):
     trials = _trials(a)
     assert list(trials["trial"]) == [0, 1, 2, 3] and set(trials["state"]) <= {"complete", "pruned"}
     assert {"gamma", "alpha", "k1", "lam", "beta"} <= set(trials.columns)
+    # trial 0: the starting point, Pendulum-v1's KAC entry over the generic preset
+    assert trials.iloc[0][["gamma", "alpha", "k1", "lam", "beta"]].tolist() == [0.95, 0.1, 1.0, 0.9, 1.0]
     # a study of 2 trials extended to 4 = the study of 4
     run_cli(*TINY, "--trials", 2, "--out", c)
     capsys.readouterr()

@@ -14,6 +14,10 @@ evaluation return, mean over ``--selection-seeds`` selection seeds):
   trial whose reported value at an evaluation is below the median of the
   earlier trials' values at that step stops there (never in the first
   quarter of the budget);
+- trial 0 is the starting point: the agent's current values (its preset
+  and file entry) of the searched hyperparameters (``baseline`` in
+  config.json), so the best trial is never worse than it on the selection
+  seeds;
 - observation ranges: resolved once, by building the agent on the first
   selection seed (its preset / file entry, or ``--agent-arg
   obs_range='"warmup"'``), and fixed for every trial.
@@ -99,7 +103,7 @@ def tune_command(args):
     env_args = checks.parse_key_values(args.env_arg, "--env-arg")
     out = checks.prepare_out_dir(args.out, getattr(args, "cleanup", None))
     seeds = selection_seeds(args.seed, args.selection_seeds)
-    fixed = _study_ranges(args.env, args.algo, fixed, env_args, seeds[0])
+    fixed, current = _study_ranges(args.env, args.algo, fixed, env_args, seeds[0])
     from kac_gym.benchmarks.tune.objective import TrialSetup
     from kac_gym.benchmarks.tune.space import search_space
 
@@ -114,14 +118,15 @@ def tune_command(args):
                 "eval_every": setup.eval_every, "eval_episodes": args.eval_episodes,
                 "selection_seeds": seeds, "eval_seeds": setup.eval_seeds, "seed": args.seed,
                 "startup_trials": args.startup_trials, "fixed": fixed, "env_args": env_args,
-                "space": space, "sampler": "TPESampler", "pruner": "MedianPruner"}
+                "space": space, "sampler": "TPESampler", "pruner": "MedianPruner",
+                "baseline": baseline_point(space, current)}
     try:
         store.check_config(out, "tune", protocol)
     except store.ConfigMismatch as exc:
         raise UsageError(str(exc)) from exc
     store.record_config(out, "tune", protocol, {"trials": args.trials})
     study = _open_study(out, args)
-    _run_trials(study, setup, space, args)
+    _run_trials(study, setup, space, args, protocol["baseline"])
     best = write_records(out, study, setup, protocol, command_line(args))
     if best is not None:
         print(f"\n{args.env}, {args.algo}: best trial {best['trial']} of {best['finished']}, value "
@@ -147,7 +152,25 @@ def _study_ranges(env_id: str, algo: str, fixed: dict, env_args: dict, seed: int
         raise UsageError(f"--env {env_id!r} / --agent-arg: {exc}") from exc
     h = agent.hyperparameters
     kept = {k: v for k, v in fixed.items() if k != "obs_range"}
-    return {**kept, "obs_low": h["obs_low"], "obs_high": h["obs_high"]}
+    return {**kept, "obs_low": h["obs_low"], "obs_high": h["obs_high"]}, dict(h)
+
+
+def baseline_point(space: dict, current: dict) -> dict | None:
+    """The agent's current values (preset + file entry) of the searched hyperparameters, or None.
+
+    Trial 0 of a study runs this point (Optuna's ``enqueue_trial``), so the
+    best trial is never worse than the starting point on the selection seeds;
+    None (no baseline trial) if a current value lies outside the space.
+    """
+    point = {}
+    for name, (kind, *args) in space.items():
+        value = current.get(name)
+        inside = (value in args[0]) if kind == "categorical" else (
+            isinstance(value, (int, float)) and args[0] <= value <= args[1])
+        if not inside:
+            return None
+        point[name] = value
+    return point
 
 
 def _open_study(out: Path, args):
@@ -185,13 +208,16 @@ def _sampler(seed: int, k: int, startup: int):
     return optuna.samplers.TPESampler(seed=trial_seed, n_startup_trials=startup)
 
 
-def _run_trials(study, setup, space, args) -> None:
+def _run_trials(study, setup, space, args, baseline: dict | None) -> None:
     import optuna
 
     from kac_gym.benchmarks.tune.objective import TrialFailed, run_trial
     from kac_gym.benchmarks.tune.space import suggest
 
     done = len(counted_trials(study))
+    waiting = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.WAITING,))
+    if done == 0 and not waiting and baseline is not None:
+        study.enqueue_trial(baseline)  # trial 0: the starting point (again, if it was interrupted)
     if done >= args.trials:
         log.info("the study holds %d finished trials (budget %d): nothing to run", done, args.trials)
         return
