@@ -119,6 +119,8 @@ def test_gym_on_inverted_pendulum_with_controls(tmp_path):
             "--eval-every", 100, "--eval-episodes", 2, "--workers", 1, "--quiet", "--no-plots", "--out", tmp_path)
     runs = read(tmp_path, "gym_runs.csv")
     assert list(runs["algo"]) == ["kac", "frozen", "random"] and (runs["trials"] == 2).all()
+    random_row = runs[runs["algo"] == "random"].iloc[0]
+    assert random_row["train_wall_s"] == 0.0 and random_row["steps_per_s"] != random_row["steps_per_s"]  # nan
     protocol = json.loads((tmp_path / "config.json").read_text())["commands"]["gym"]["protocol"]
     assert protocol["target"] == 950.0 and len(protocol["env_entry_kac"]["obs_low"]) == 4
     assert protocol["env_entry_frozen"] == protocol["env_entry_kac"] and "env_entry_random" not in protocol

@@ -154,10 +154,10 @@ def _learn_kac(job: Job, env, eval_env, seeds, params, log: EvalLog):
 
     while done < budget:
         chunk = min(every, budget - done)
-        t0 = time.perf_counter()
-        if hasattr(agent, "learn"):  # the random control has nothing to learn
+        if hasattr(agent, "learn"):  # the random control has nothing to learn (train s 0, steps/s nan)
+            t0 = time.perf_counter()
             agent.learn(chunk, reset_num_timesteps=(done == 0))
-        train_wall += time.perf_counter() - t0
+            train_wall += time.perf_counter() - t0
         done += chunk
         log.add(done, *evaluate(policy, eval_env, seeds), train_wall)
     return done, train_wall
