@@ -81,7 +81,13 @@ def test_gym_records_the_env_entries_in_its_protocol(tmp_path):
 
     run_cli(*TINY, "--runs", 1, "--algos", "kac,ac", "--out", tmp_path)
     protocol = json.loads((tmp_path / "config.json").read_text())["commands"]["gym"]["protocol"]
-    assert protocol["env_entry_kac"] == {"gamma": 0.95}
+    import gymnasium as gym
+
+    from kac_gym.agents import KACAgent
+    from kac_gym.hyperparams.lookup import entry_for
+
+    assert protocol["env_entry_kac"] == entry_for(gym.make("Pendulum-v1"), KACAgent)
+    assert protocol["env_entry_kac"]["gamma"] == 0.95
     assert "env_entry_ac" not in protocol   # no AC entry for Pendulum-v1
 
 
@@ -94,7 +100,7 @@ def test_gym_refuses_to_resume_runs_made_with_another_entry(tmp_path, capsys, mo
     run_cli(*TINY, "--runs", 1, "--algos", "kac", "--out", tmp_path)
     monkeypatch.setattr(lookup, "env_entry", real)
     err = usage_error(capsys, *TINY, "--runs", 2, "--algos", "kac", "--out", tmp_path)
-    assert 'env_entry_kac: null in the folder, {"gamma": 0.95} now' in err
+    assert 'env_entry_kac: null in the folder, {' in err and '"gamma": 0.95' in err
 
 
 def test_gym_refuses_multidimensional_actions_for_our_agents(tmp_path, capsys):
