@@ -41,3 +41,21 @@ def test_mit_license():
     assert PYPROJECT["project"]["license"] == "MIT"
     text = (ROOT / "LICENSE").read_text()
     assert text.startswith("MIT License") and "WITHOUT WARRANTY OF ANY KIND" in text
+
+
+def test_hyperparameter_files_shipped():
+    assert "hyperparams/*.toml" in PYPROJECT["tool"]["setuptools"]["package-data"]["kac_gym"]
+    for name in ("kac.toml", "fast_ahc.toml", "ac.toml"):
+        assert resources.files("kac_gym").joinpath("hyperparams", name).is_file()
+
+
+def test_tune_extra_in_all():
+    extras = PYPROJECT["project"]["optional-dependencies"]
+    assert any(req.startswith("optuna") for req in extras["tune"])
+    assert "tune" in extras["all"][0].split("[")[1].rstrip("]").split(",")
+
+
+def test_mujoco_and_box2d_extras_in_all():
+    extras = PYPROJECT["project"]["optional-dependencies"]
+    assert extras["mujoco"] == ["gymnasium[mujoco]>=1.0"] and extras["box2d"] == ["gymnasium[box2d]>=1.0"]
+    assert {"mujoco", "box2d"} <= set(extras["all"][0].split("[")[1].rstrip("]").split(","))
