@@ -47,6 +47,7 @@ from kac_gym.agents.params_doc import document_common_params
 from kac_gym.agents.presets import preset_for
 from kac_gym.agents.limits import (MAX_CELLS, MAX_OBS_DIM, MAX_PARTITIONS, MAX_STEPS, MAX_TILINGS,
                                   MAX_TIMESTEPS, MAX_TRIALS, check_int)
+from kac_gym.agents.observation_checks import checked_observation, checked_reward
 from kac_gym.agents.serialization import check_covariance, open_agent_zip, write_agent_zip
 from kac_gym.jit import ensure_compiled
 
@@ -462,12 +463,13 @@ class BaseAgent:
         cached = False  # the cells of obs are already in packed[0] (obs is the last s')
         obs = self._reset_env() if self._last_obs is None else self._last_obs
         ep_reward, ep_len = getattr(self, "_ep_reward", 0.0), getattr(self, "_ep_len", 0)
+        obs_shape = self.observation_space.shape  # checked at every step (observation_checks)
         sums = packed[5]  # learn_step_packed adds delta, sigma, V(s) and 1 to its FP_SUM_* slots
         start = time.perf_counter()
         try:
             while self.num_timesteps < target:
                 # the cells of a cached obs come from the last step's (checked) new_obs
-                obs64 = None if cached else _finite_observation(obs)
+                obs64 = None if cached else checked_observation(obs, obs_shape)
                 if gen is not None:
                     if cached:
                         a_mean, a_noisy, sigma = act_generic_packed(self.w, self.v, packed[0], packed[5], gen,
@@ -482,13 +484,13 @@ class BaseAgent:
                 action = self._env_action(a_noisy)
                 new_obs, reward, terminated, truncated, info = env.step(action)
                 self.num_timesteps += 1
-                reward, terminated = float(reward), bool(terminated)
+                reward, terminated = checked_reward(reward, self.num_timesteps), bool(terminated)
                 if gen is not None:
-                    learn_step_generic(_finite_observation(new_obs), reward, terminated, self.v, self.P,
-                                       self.z, self.trace, self._work, self.w, *packed, gen, self.stats,
+                    learn_step_generic(checked_observation(new_obs, obs_shape), reward, terminated, self.v,
+                                       self.P, self.z, self.trace, self._work, self.w, *packed, gen, self.stats,
                                        a_mean, a_noisy, sigma)
                 else:
-                    learn_step(_finite_observation(new_obs), reward, terminated, self.v, self.P,
+                    learn_step(checked_observation(new_obs, obs_shape), reward, terminated, self.v, self.P,
                                self.z, self._work, self.w, *packed, a_mean, a_noisy, sigma)
                 cached = True  # cleared below when obs becomes a reset observation
                 ep_reward += reward
@@ -859,20 +861,6 @@ def seeded_streams(seed: int | None) -> tuple[np.random.Generator, int | None]:
     seed = _check_int("seed", seed, minimum=0)
     agent_ss, env_ss = np.random.SeedSequence(seed).spawn(2)
     return np.random.default_rng(agent_ss), int(env_ss.generate_state(1, dtype=np.uint32)[0])
-
-
-def _finite_observation(obs) -> np.ndarray:
-    """``obs`` as float64, or ``ValueError`` if it is not finite (learn() never trains on NaN).
-
-    The test is ``isfinite(sum(obs))`` (a NaN or an infinity makes the sum
-    non-finite; a float64 sum of float32 values can not overflow), a single
-    cheap reduction: it runs once per ``learn()`` step.
-    """
-    obs64 = np.asarray(obs, dtype=np.float64)
-    if not math.isfinite(obs64.sum()) and not np.isfinite(obs64).all():
-        raise ValueError(f"the env returned a non-finite observation {obs64.tolist()}; "
-                         f"learning stopped (check the env's dynamics and constants)")
-    return obs64
 
 
 def _reset_distribution(env_kind: int, base, options: dict | None):
