@@ -173,6 +173,8 @@ def run_table(protocol, args):
         done = results.open()
     except store.CsvHeaderMismatch as exc:
         raise UsageError(f"{exc}; these are not this command's files: choose another --out") from exc
+    except store.CsvRowsInvalid as exc:
+        raise UsageError(str(exc)) from exc
     ours = set(table.algos)
     done = {key for key in done if key[0] in ours and key[1] < table.runs}  # of these jobs
     if table.schedule is not None:

@@ -45,6 +45,7 @@ import filelock
 import numpy as np
 
 from kac_gym.atomic_write import write_frame_atomic, write_json_atomic, write_text_atomic
+from kac_gym.benchmarks.csv_columns import CsvRowsInvalid, check_rows  # noqa: F401 (re-exported)
 
 if TYPE_CHECKING:  # for annotations only: the store never calls into execution
     from kac_gym.benchmarks.execution import RunResult
@@ -344,8 +345,9 @@ def _format_rows(rows) -> str:
 
 # ----------------------------------------------------------------------------- the store of one protocol
 #
-# On resume, run rows that can not belong to the protocol (an algorithm or a
-# run index outside it, a seed that is not the run's seed: another protocol's
+# On resume, every cell is checked against its column's type and range
+# (:mod:`kac_gym.benchmarks.csv_columns`; a bad cell refuses the folder). Run
+# rows that can not belong to the protocol (an algorithm or a run index outside it, a seed that is not the run's seed: another protocol's
 # rows, a hand edit) and duplicated runs (two processes writing one folder)
 # are dropped and reported, with their trial rows, before anything is counted.
 # ``finalize`` sorts the rows (algorithm order as given, run index, trial) so
@@ -395,14 +397,21 @@ class ResultsStore:
         return self.path(f"trajectory_{algo}")
 
     def open(self) -> set[tuple[str, int]]:
-        """Load and repair the files; return the (algo, run) keys already done."""
+        """Load and repair the files; return the (algo, run) keys already done.
+
+        Every cell of the kept rows is checked against its column's type and
+        range (:mod:`kac_gym.benchmarks.csv_columns`): a bad cell raises
+        :class:`CsvRowsInvalid` naming it, before anything is counted.
+        """
         self._runs = self.runs_log.load()
+        check_rows(self.runs_log.path, self.spec.run_columns, self._runs)  # types and ranges
         i_algo = self.spec.run_columns.index("algo")
         i_run = self.spec.run_columns.index("run")
         i_key = self.spec.run_columns.index(self.spec.trial_key)
         self._drop_foreign_runs(i_algo, i_run)
         done_keys = {(r[i_algo], r[i_key]) for r in self._runs}
         self._trials = self.trials_log.load(keep=lambda r: (r[0], r[1]) in done_keys)
+        check_rows(self.trials_log.path, self.spec.trial_columns, self._trials)
         self._drop_incomplete_runs(i_algo, i_key)
         for algo in {r[i_algo] for r in self._runs}:
             self._best_trajectory[algo] = self._stored_trajectory_rank(algo)

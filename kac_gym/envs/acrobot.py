@@ -83,8 +83,9 @@ class KACAcrobotEnv(KernelEnv):
     At rest hanging straight down, ``[0, 0, 0, 0]`` ("from the stable
     equilibrium"); no randomness is drawn. ``reset(options={"low": l,
     "high": h})`` adds ``uniform(l, h)`` noise to each of the four variables
-    (scalars; a missing bound is 0; ``l > h`` raises ``ValueError``; large
-    bounds may give out-of-space observations until the first step). The
+    (scalars; a missing bound is 0; ``l > h`` raises ``ValueError``; each
+    bound must lie within +-pi, the angles' range, so the first observation
+    is inside the observation space and no start is past the goal). The
     internal state ``env.unwrapped.state`` (float64, observation layout) may be
     set before ``step``.
 
@@ -217,7 +218,7 @@ class KACAcrobotEnv(KernelEnv):
         self.params = self._make_params()
         self.state = np.zeros(4, dtype=np.float64)
         if options is not None and ("low" in options or "high" in options):
-            low, high = reset_bounds(options, 0.0, 0.0)
+            low, high = reset_bounds(options, 0.0, 0.0, self.observation_space)
             self.state = self.state + self.np_random.uniform(low=low, high=high, size=(4,))
         return self._after_reset()
 

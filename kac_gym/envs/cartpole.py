@@ -88,7 +88,10 @@ class KACCartPoleEnv(KernelEnv):
     Gymnasium's cart-pole (the paper's "randomly initialized between [0, 0.5]"
     can not be meant literally: 0.5 rad is far outside the +-5 degree bound).
     ``reset(options={"low": l, "high": h})`` draws from ``uniform(l, h)``
-    instead (scalars; ``l > h`` raises ``ValueError``). The internal state
+    instead (scalars; ``l > h`` raises ``ValueError``; each bound must lie within
+    +-2 theta_threshold, 0.1745 rad by default, the smallest bound of the
+    observation space, so the first observation is inside the space and a
+    start beyond a threshold fails at the first step). The internal state
     ``env.unwrapped.state`` (float64, observation layout) may be set before
     ``step``.
 
@@ -208,7 +211,7 @@ class KACCartPoleEnv(KernelEnv):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        low, high = reset_bounds(options, -0.05, 0.05)
+        low, high = reset_bounds(options, -0.05, 0.05, self.observation_space)
         validate_constants(self, CARTPOLE_CONSTANTS)
         self.params = self._make_params()
         self.state = self.np_random.uniform(low=low, high=high, size=(4,))

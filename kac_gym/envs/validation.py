@@ -77,17 +77,28 @@ def check_positive_finite(name: str, value) -> float:
     return number
 
 
-def reset_bounds(options: dict | None, default_low: float, default_high: float) -> tuple[float, float]:
-    """Gymnasium's ``maybe_parse_reset_bounds`` plus: both bounds are finite real numbers.
+def reset_bounds(options: dict | None, default_low: float, default_high: float,
+                 observation_space=None) -> tuple[float, float]:
+    """Gymnasium's ``maybe_parse_reset_bounds`` plus: both bounds are finite real numbers in range.
+
+    The envs draw every state variable from ``uniform(low, high)``, so with
+    ``observation_space`` given both bounds must lie within
+    ``[-b, b]``, ``b`` the smallest bound of the space (cart-pole:
+    ``2 theta_threshold``, 10 degrees = 0.1745 rad by default; acrobot: pi):
+    the first observation is always inside the space, and a start beyond a
+    failure threshold fails at the first step. Larger bounds would start
+    outside the space (``1e300`` gives an infinite float32 observation; the
+    acrobot's unwrapped angle of ``1e12`` "reached the goal" after one step).
 
     Raises ``ValueError`` (Gymnasium's own error for ``low > high``; ours for
-    NaN, infinity and non-numbers, which NumPy's ``uniform`` would reject with
-    ``OverflowError`` or accept as NaN).
+    NaN, infinity, non-numbers, which NumPy's ``uniform`` would reject with
+    ``OverflowError`` or accept as NaN, and bounds out of that range).
     """
     from gymnasium.envs.classic_control import utils
 
     if options is not None and not isinstance(options, dict):
         raise ValueError(f"options must be a dict or None, got {options!r}")
+    limit = None if observation_space is None else reset_limit(observation_space)
     for key in ("low", "high"):
         value = None if options is None else options.get(key)
         if value is None:
@@ -96,8 +107,18 @@ def reset_bounds(options: dict | None, default_low: float, default_high: float) 
             raise ValueError(f"reset option {key!r} must be a real number, got {value!r}")
         if _finite_real(value) is None:
             raise ValueError(f"reset option {key!r} must be finite, got {value!r}")
+        if limit is not None and abs(float(value)) > limit:
+            raise ValueError(f"reset option {key!r} must be within +-{limit:.6g} (every state variable is "
+                             f"drawn from uniform(low, high), and {limit:.6g} is the smallest bound of the "
+                             f"observation space), got {value!r}")
     low, high = utils.maybe_parse_reset_bounds(options, default_low, default_high)
     return float(low), float(high)
+
+
+def reset_limit(observation_space) -> float:
+    """The largest ``|low|``, ``|high|`` of a reset: the smallest bound of the observation space."""
+    return float(np.min(np.minimum(-observation_space.low.astype(np.float64),
+                                   observation_space.high.astype(np.float64))))
 
 
 #: attribute -> (lowest allowed, low bound open) of the cart-pole's physical constants

@@ -30,7 +30,7 @@ from pathlib import Path
 from kac_gym.atomic_write import write_frame_atomic, write_json_atomic
 from kac_gym.benchmarks.checks import UsageError
 from kac_gym.benchmarks.execution import Job, RunResult
-from kac_gym.benchmarks.store import ResultsStore, log_written
+from kac_gym.benchmarks.store import CsvHeaderMismatch, CsvRowsInvalid, ResultsStore, log_written
 from kac_gym.benchmarks.sweep.config import Cell, SweepConfig
 
 log = logging.getLogger("kac_bench")
@@ -92,7 +92,10 @@ class SweepStore:
         done = set()
         for key, store in self.stores.items():
             store.out_dir.mkdir(parents=True, exist_ok=True)
-            done |= {(key, algo, run) for algo, run in store.open()}
+            try:
+                done |= {(key, algo, run) for algo, run in store.open()}
+            except (CsvHeaderMismatch, CsvRowsInvalid) as exc:
+                raise UsageError(f"{exc} (a cell of this sweep's folder)") from exc
         return done
 
     def record(self, result: RunResult) -> None:
@@ -133,6 +136,11 @@ def probe_cells(config: SweepConfig, cells: dict[str, Cell], where: dict[str, st
         except (TypeError, ValueError) as exc:
             raise UsageError(f"{context}: bad env setting: {exc}") from exc
         try:
+            if cell.reset:  # the env's own range check of reset bounds (validation.reset_bounds)
+                try:
+                    env.reset(options=cell.reset)
+                except ValueError as exc:
+                    raise UsageError(f"{context}: bad reset setting: {exc}") from exc
             n_full = _full_covariance_cells(cell, env)
             if n_full is not None and n_full > MAX_FULL_COVARIANCE_CELLS:
                 raise UsageError(
