@@ -65,3 +65,54 @@ def test_set_parameters_from_a_saved_file(tmp_path):
     fresh.set_parameters(path)
     np.testing.assert_array_equal(fresh.P, trained.P)
     np.testing.assert_array_equal(fresh.w, trained.w)
+
+
+# ----------------------------------------------------------------------------- load()'s array checks (issue 19)
+
+def _bad_covariances(agent):
+    params = agent.get_parameters()
+    P = params["P"].copy()
+    asym = P.copy()
+    asym[0, 1] += 1.0
+    not_pd = P.copy()
+    not_pd[0, 0] = -1.0
+    return {"symmetric": asym, "positive definite": not_pd}
+
+
+@pytest.mark.parametrize("cls", AGENTS)
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_set_parameters_refuses_non_finite_arrays(cls, bad):
+    agent = cls("KACCartPole-v0", seed=0)
+    before = agent.get_parameters()
+    for name in before:
+        params = agent.get_parameters()
+        params[name].reshape(-1)[0] = bad
+        with pytest.raises(ValueError, match=f"parameter '{name}' holds NaN or infinite"):
+            agent.set_parameters(params)
+        with pytest.raises(ValueError, match="NaN or infinite"):
+            agent.set_parameters({name: params[name]}, exact_match=False)
+    for name, array in agent.get_parameters().items():
+        np.testing.assert_array_equal(array, before[name])
+
+
+def test_set_parameters_refuses_what_load_refuses_in_a_covariance():
+    agent = KACAgent("KACCartPole-v0", seed=0)
+    for problem, P in _bad_covariances(agent).items():
+        with pytest.raises(ValueError, match=f"'P' is not {problem}"):
+            agent.set_parameters({"P": P}, exact_match=False)
+    diagonal = KACAgent("KACCartPole-v0", seed=0, covariance="diagonal")
+    z = diagonal.get_parameters()["z"]
+    z[3] = -1e-3
+    with pytest.raises(ValueError, match="'z' holds a negative variance"):
+        diagonal.set_parameters({"z": z}, exact_match=False)
+    # Fast-AHC's RLS-TD P is not symmetric in general: an asymmetric one is accepted
+    fast = FastAHCAgent("KACCartPole-v0", seed=0).learn(300)
+    fast.set_parameters(fast.get_parameters())
+
+
+def test_set_parameters_then_save_then_load_round_trips(tmp_path):
+    trained = KACAgent("KACCartPole-v0", seed=0).learn(500)
+    fresh = KACAgent("KACCartPole-v0", seed=1)
+    fresh.set_parameters(trained.get_parameters())
+    loaded = KACAgent.load(fresh.save(tmp_path / "m"))
+    np.testing.assert_array_equal(loaded.P, trained.P)

@@ -24,8 +24,6 @@ import gymnasium as gym
 import numpy as np
 
 from kac_gym.agents.agent_step import (
-    CRITIC_DIAGONAL_KALMAN,
-    CRITIC_KALMAN,
     FP_SUM_SIGMA,
     FP_SUM_STEPS,
     FP_SUM_TD_ERROR,
@@ -48,7 +46,8 @@ from kac_gym.agents.presets import preset_for
 from kac_gym.agents.limits import (MAX_CELLS, MAX_OBS_DIM, MAX_PARTITIONS, MAX_STEPS, MAX_TILINGS,
                                   MAX_TIMESTEPS, MAX_TRIALS, check_int)
 from kac_gym.agents.observation_checks import checked_observation, checked_reward
-from kac_gym.agents.serialization import check_covariance, open_agent_zip, write_agent_zip
+from kac_gym.agents.parameter_checks import parameter_problems
+from kac_gym.agents.serialization import open_agent_zip, write_agent_zip
 from kac_gym.jit import ensure_compiled
 
 SIGMA_READINGS = ("std", "variance")
@@ -737,8 +736,10 @@ class BaseAgent:
         Every array must have the shape of the agent's (its CMACs' sizes)
         and real values; they are copied. With ``exact_match`` every
         parameter must be given, otherwise a subset may be. Unknown names,
-        missing names and wrong shapes raise ``ValueError`` before anything
-        is changed. ``device`` is accepted for SB3 compatibility (no torch).
+        missing names, wrong shapes and the arrays ``load()`` refuses (NaN
+        or inf, a full P that is not symmetric positive definite, a negative
+        diagonal variance; :mod:`kac_gym.agents.parameter_checks`) raise
+        ``ValueError`` before anything is changed. ``device`` is accepted for SB3 compatibility (no torch).
         """
         if isinstance(load_path_or_dict, Mapping):
             params = dict(load_path_or_dict)
@@ -759,6 +760,9 @@ class BaseAgent:
             if array.shape != current[name].shape:
                 raise ValueError(f"parameter {name!r} has shape {array.shape}, expected {current[name].shape}")
             checked[name] = array
+        after = {**current, **{name: np.asarray(a, dtype=current[name].dtype) for name, a in checked.items()}}
+        for name, problem in parameter_problems(self.critic_kind, after):
+            raise ValueError(f"parameter {name!r} {problem}; nothing was changed (load() refuses it too)")
         for name, array in checked.items():
             current[name][...] = array
 
@@ -799,10 +803,8 @@ class BaseAgent:
                 if key in ("trace", "stats") and key not in model.array_names:
                     continue  # files saved before the generic preset: zeros
                 model.read_into(key, current)
-            if agent.critic_kind == CRITIC_KALMAN:  # RLS-TD's P is not symmetric in general
-                check_covariance(model, agent.P)
-            elif agent.critic_kind == CRITIC_DIAGONAL_KALMAN and np.any(agent.z < 0):
-                raise model.error("arrays/z.npy", "holds a negative variance")
+            for name, problem in parameter_problems(agent.critic_kind, agent._arrays()):
+                raise model.error(f"arrays/{name}.npy", problem)
         if env is not None:
             agent.set_env(env)
         return agent

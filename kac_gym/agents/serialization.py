@@ -290,14 +290,10 @@ def open_agent_zip(target):
 def check_covariance(model: AgentZip, P: np.ndarray) -> None:
     """``P`` (loaded from ``model``) is symmetric and positive definite, else CorruptModelError.
 
-    Symmetry to 1e-9 relative (the kernels keep P exactly symmetric); positive
-    definiteness by a Cholesky factorization.
+    The test of :func:`kac_gym.agents.parameter_checks.covariance_problem`.
     """
-    member = f"{_ARRAYS}P.npy"
-    scale = max(1.0, float(np.abs(P).max()))
-    if float(np.abs(P - P.T).max()) > 1e-9 * scale:
-        raise model.error(member, "is not symmetric (a covariance must be)")
-    try:
-        np.linalg.cholesky(P)
-    except np.linalg.LinAlgError:
-        raise model.error(member, "is not positive definite (a covariance must be)") from None
+    from kac_gym.agents.parameter_checks import covariance_problem
+
+    problem = covariance_problem(P)
+    if problem is not None:
+        raise model.error(f"{_ARRAYS}P.npy", problem)
