@@ -140,24 +140,125 @@ def _open_regular_file(path) -> tuple[io.BufferedReader, str]:
 
 
 def _file_object_source(fh) -> tuple[io.IOBase, str]:
-    """A seekable view of a file object within ``MAX_FILE_BYTES``, and its name for messages."""
+    """A view of a file object that holds at most ``MAX_FILE_BYTES``, and its name for messages.
+
+    zipfile must never read the object itself: its end-record search reads
+    without a limit, and an object whose ``seek`` lies (``open("/dev/zero",
+    "rb")`` is "seekable", of size 0, and reads zeros forever) grew to
+    gigabytes. So:
+
+    - a seekable object backed by a regular file (``fileno`` + ``fstat``), or
+      one without a descriptor (``io.BytesIO``), has its size measured by
+      seeking to its end; over the cap it is refused, else zipfile reads it
+      through :class:`_CappedView`, which returns no byte past that size;
+    - a character or block device (``/dev/zero``) is refused without a read,
+      as :func:`_open_regular_file` refuses its path;
+    - any other object (a pipe, a socket, a non-seekable stream) is read
+      through the cap: at most
+      ``MAX_FILE_BYTES + 1`` bytes, in 1 MiB chunks, into memory (more is
+      refused). A stream blocks as long as its writer neither writes nor
+      closes it, as every read of a stream does.
+    """
     source = str(getattr(fh, "name", None) or repr(fh))
-    seekable = getattr(fh, "seekable", lambda: False)()
-    if seekable:
+    if not callable(getattr(fh, "read", None)):
+        raise TypeError(f"load() needs a path or a binary file object, got {fh!r}")
+    if _is_sized(fh):
         start = fh.tell()
         size = fh.seek(0, io.SEEK_END) - start
         fh.seek(start)
         if size > MAX_FILE_BYTES:
             raise CorruptModelError(source, None, f"holds {size} bytes, more than the cap of "
                                                   f"{MAX_FILE_BYTES} bytes of a model file")
-        return fh, source
-    raw = fh.read(MAX_FILE_BYTES + 1)
-    if not isinstance(raw, bytes | bytearray):
-        raise TypeError(f"load() needs a binary file object, got {fh!r}")
-    if len(raw) > MAX_FILE_BYTES:
+        return _CappedView(fh, start, size), source
+    if _is_device(fh):
+        raise CorruptModelError(source, None, "is a device, not a saved agent; refusing to read it")
+    buffer, total = io.BytesIO(), 0
+    while total <= MAX_FILE_BYTES:
+        chunk = fh.read(min(_CHUNK_BYTES, MAX_FILE_BYTES + 1 - total))
+        if not isinstance(chunk, bytes | bytearray):
+            raise TypeError(f"load() needs a binary file object, got {fh!r}")
+        if not chunk:
+            break
+        buffer.write(chunk)
+        total += len(chunk)
+    if total > MAX_FILE_BYTES:
         raise CorruptModelError(source, None, f"holds more than the cap of {MAX_FILE_BYTES} "
                                               f"bytes of a model file")
-    return io.BytesIO(raw), source
+    buffer.seek(0)
+    return buffer, source
+
+
+#: read size of a stream read through the cap
+_CHUNK_BYTES = 2**20
+
+
+def _is_sized(fh) -> bool:
+    """Whether ``fh``'s size can be trusted from seeking: seekable, and a regular file if it has a descriptor."""
+    try:
+        if not fh.seekable():
+            return False
+    except (AttributeError, OSError, ValueError):
+        return False
+    try:
+        fd = fh.fileno()
+    except (AttributeError, OSError, ValueError, io.UnsupportedOperation):
+        return True  # in memory (io.BytesIO) or a wrapper without a descriptor
+    try:
+        return stat.S_ISREG(os.fstat(fd).st_mode)
+    except (OSError, TypeError, ValueError):
+        return False
+
+
+def _is_device(fh) -> bool:
+    """Whether ``fh`` has a descriptor of a character or block device (``/dev/zero``, a disk)."""
+    try:
+        mode = os.fstat(fh.fileno()).st_mode
+    except (AttributeError, OSError, TypeError, ValueError, io.UnsupportedOperation):
+        return False
+    return stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+
+
+class _CappedView(io.RawIOBase):
+    """A read-only, seekable window ``[start, start + size)`` of a file object.
+
+    What zipfile reads of a file object: no read returns bytes past the
+    window, so an object that grows or lies about its size can not make
+    zipfile read more than ``size`` bytes.
+    """
+
+    def __init__(self, fh, start: int, size: int) -> None:
+        super().__init__()
+        self._fh, self._start, self._size, self._pos = fh, start, size, 0
+
+    def readable(self) -> bool:
+        return True
+
+    def seekable(self) -> bool:
+        return True
+
+    def tell(self) -> int:
+        return self._pos
+
+    def seek(self, offset: int, whence: int = io.SEEK_SET) -> int:
+        base = {io.SEEK_SET: 0, io.SEEK_CUR: self._pos, io.SEEK_END: self._size}[whence]
+        position = base + offset
+        if position < 0:
+            raise OSError("negative seek position")
+        self._pos = position
+        return position
+
+    def readinto(self, buffer) -> int:
+        n = max(0, min(len(buffer), self._size - self._pos))
+        if n == 0:
+            return 0
+        self._fh.seek(self._start + self._pos)
+        data = self._fh.read(n)
+        if not isinstance(data, bytes | bytearray):
+            raise TypeError("load() needs a binary file object")
+        data = data[:n]
+        buffer[: len(data)] = data
+        self._pos += len(data)
+        return len(data)
 
 
 class AgentZip:

@@ -35,6 +35,13 @@ A *setting* is ``NAMESPACE.KEY``:
 
 Points = grid product x explicit points (either may be absent, not both);
 later values override earlier ones (fixed < grid < point).
+
+Caps, checked before anything is parsed or expanded (a usage error each):
+the file is at most ``MAX_SWEEP_FILE_BYTES`` (1 MiB), its arrays and inline
+tables nest at most ``MAX_TOML_DEPTH`` (16) deep, and the number of points
+(the product of the grid's list lengths times the number of ``[[point]]``
+tables) is at most ``MAX_SWEEP_POINTS`` (10,000): three 1,000-value lists
+(10^9 points) are refused at once instead of being expanded.
 """
 
 from __future__ import annotations
@@ -56,6 +63,12 @@ PROTOCOLS = {
 }
 TOP_KEYS = {"protocol", "description", "algos", "fixed", "grid", "point"}
 RESET_KEYS = ("low", "high")
+#: largest sweep file read
+MAX_SWEEP_FILE_BYTES = 2**20
+#: deepest nesting of arrays / inline tables in a sweep file (tomllib recurses per level)
+MAX_TOML_DEPTH = 16
+#: most points of a sweep (grid product x explicit points)
+MAX_SWEEP_POINTS = 10_000
 
 
 @dataclass(frozen=True)
@@ -207,18 +220,72 @@ def _int_option(raw: dict, key: str, default: int) -> int:
     return value
 
 
+def _read_toml(path: str) -> dict:
+    """The parsed sweep file, within the size and nesting caps (``UsageError`` otherwise)."""
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_SWEEP_FILE_BYTES + 1)
+    except OSError as exc:
+        raise UsageError(f"cannot read sweep file {path!r} ({exc.strerror or exc})") from exc
+    if len(data) > MAX_SWEEP_FILE_BYTES:
+        raise UsageError(f"{path} is larger than the cap of {MAX_SWEEP_FILE_BYTES} bytes of a sweep file")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise UsageError(f"{path} is not UTF-8 text: {exc}") from exc
+    depth = toml_nesting_depth(text)
+    if depth > MAX_TOML_DEPTH:
+        raise UsageError(f"{path} nests arrays or inline tables {depth} deep, more than the cap of "
+                         f"{MAX_TOML_DEPTH}")
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise UsageError(f"{path} is not valid TOML: {exc}") from exc
+    except RecursionError:  # not reached within MAX_TOML_DEPTH; kept as a last guard
+        raise UsageError(f"{path} nests values too deeply") from None
+
+
+def toml_nesting_depth(text: str) -> int:
+    """Deepest nesting of ``[`` / ``{`` outside strings and comments in TOML ``text``.
+
+    A linear scan that knows TOML's four string forms (basic ``"..."`` with
+    backslash escapes, literal ``'...'``, and their triple-quoted multi-line
+    forms) and ``#`` comments. Table headers count too (``[[point]]`` is 2).
+    Unbalanced text is left to the parser to report.
+    """
+    depth = deepest = 0
+    i, n = 0, len(text)
+    while i < n:
+        c = text[i]
+        if c in "\"'":
+            quote = text[i:i + 3] if text[i:i + 3] in ('"""', "'''") else c
+            i += len(quote)
+            while i < n and not text.startswith(quote, i):
+                if quote[0] == '"' and text[i] == "\\":
+                    i += 1  # skip the escaped character
+                elif len(quote) == 1 and text[i] == "\n":
+                    break  # an unterminated one-line string: the parser reports it
+                i += 1
+            i += len(quote)
+            continue
+        if c == "#":
+            end = text.find("\n", i)
+            i = n if end < 0 else end
+            continue
+        if c in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif c in "]}":
+            depth = max(0, depth - 1)
+        i += 1
+    return deepest
+
+
 def load_sweep(path: str) -> SweepConfig:
     """Read and validate a sweep file (structure only; values are probed later)."""
     from kac_gym.agents import ALGOS, CONTROLS
 
-    try:
-        raw = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise UsageError(f"cannot read sweep file {path!r} ({exc.strerror or exc})") from exc
-    except UnicodeDecodeError as exc:
-        raise UsageError(f"{path} is not UTF-8 text: {exc}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise UsageError(f"{path} is not valid TOML: {exc}") from exc
+    raw = _read_toml(path)
     protocol = raw.get("protocol")
     if protocol not in PROTOCOLS:
         raise UsageError(f"{path}: unknown protocol {protocol!r}; choose from "
@@ -257,6 +324,11 @@ def load_sweep(path: str) -> SweepConfig:
                              f"(got {values!r})")
     if not grid and not explicit:
         raise UsageError(f"{path}: empty grid: give a [grid] table of lists or [[point]] tables")
+    n_points = math.prod(len(values) for values in grid.values()) * max(1, len(explicit))
+    if n_points > MAX_SWEEP_POINTS:
+        sizes = " x ".join([*(str(len(v)) for v in grid.values()), *([str(len(explicit))] if explicit else [])])
+        raise UsageError(f"{path}: {sizes} = {n_points} points, more than the cap of {MAX_SWEEP_POINTS}; "
+                         f"split the sweep into several files")
     point_tables = []
     for i, table in enumerate(explicit or [{}]):
         where = f"{path} [[point]] #{i + 1}"
