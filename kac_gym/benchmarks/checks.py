@@ -8,9 +8,11 @@ protocol's counts, ``--algos``, ``--seed``, the backend, ``--agent-arg`` /
 then locked for the whole command), and one probe build of every agent.
 """
 
+import argparse
 import importlib.util
 import ipaddress
 import json
+import math
 import re
 import socket
 import tempfile
@@ -24,12 +26,21 @@ class UsageError(Exception):
     """Bad input found before any work; the message says what to do."""
 
 
-#: largest accepted value of each count option (the agents' own caps: kac_gym.agents.limits)
+#: largest accepted value of each integer option (the agents' own caps: kac_gym.agents.limits);
+#: every integer option of every command is here (tests/test_cli_caps.py checks it), except
+#: --seed (MAX_SEED)
 OPTION_CAPS = {
     "runs": 10**6, "seeds": 10**6, "trials": MAX_TRIALS, "max_trials": MAX_TRIALS,
     "success_steps": MAX_STEPS, "max_steps": MAX_STEPS, "budget": MAX_TIMESTEPS,
     "workers": 1024, "compiled_steps": MAX_TIMESTEPS, "gym_steps": MAX_TIMESTEPS,
     "sb3_steps": MAX_TIMESTEPS, "numpy_steps": MAX_TIMESTEPS, "repeat": 1000,
+    "eval_every": MAX_TIMESTEPS, "eval_episodes": 10_000, "off_policy_runs": 10**6,
+    "steps": 100_000,  # energy: 0.2 s steps of one unforced trial (5.6 h simulated)
+}
+#: the closed range of each float option (finite; NaN and infinities are refused)
+FLOAT_RANGES = {
+    "target": (-1e15, 1e15),  # gym: an evaluation return
+    "theta1": (-math.pi, math.pi),  # energy: a start angle, rad
 }
 #: --seed is in [0, MAX_SEED]
 MAX_SEED = 2**63 - 1
@@ -65,6 +76,28 @@ def require_range(name: str, value: int, low: int) -> None:
     cap = OPTION_CAPS.get(name)
     if cap is not None and value > cap:
         raise UsageError(f"{option} must be <= {cap} (got {value})")
+
+
+def float_option(name: str):
+    """An argparse ``type`` for the float option ``name``: finite and within ``FLOAT_RANGES[name]``.
+
+    A bad value is argparse's usage error (exit 2), e.g. ``argument --target: must be a finite
+    number in [-1e+15, 1e+15], got 'nan'``.
+    """
+    low, high = FLOAT_RANGES[name]
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not (math.isfinite(value) and low <= value <= high):
+            raise argparse.ArgumentTypeError(f"must be a finite number in [{low:.6g}, {high:.6g}], "
+                                             f"got {text!r}")
+        return value
+
+    parse.__name__ = f"{name} value"
+    return parse
 
 
 def check_seed(seed: int) -> None:
@@ -110,6 +143,9 @@ def prepare_out_dir(path: str, cleanup=None) -> Path:
     """
     from kac_gym.benchmarks.store import FolderLocked, locked_out_dir
 
+    if not str(path).strip():
+        raise UsageError("--out is empty; give an output folder (an empty path would write into "
+                         "the current directory)")
     out = Path(path)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -178,6 +214,33 @@ def check_ray_address(address: str) -> None:
                          f"leave --address out for a local one") from exc
 
 
+def probe_env_step(env) -> None:
+    """One step of a reset env at the middle of its action space: finite observation and reward.
+
+    An env argument of the wrong type or value (``--env-arg g=nan``: the text
+    ``"nan"``, or NaN from JSON ``NaN``) often shows only when the dynamics
+    run, as a ``TypeError`` or a NaN observation, inside a worker. Raises
+    ``ValueError`` for a non-finite observation or reward.
+    """
+    import numpy as np
+
+    space = env.action_space
+    if hasattr(space, "low") and hasattr(space, "high"):
+        action = ((space.low.astype(np.float64) + space.high) / 2).astype(space.dtype)
+    else:
+        space.seed(0)
+        action = space.sample()
+    try:
+        obs, reward, *_ = env.step(action)
+    except TypeError as exc:  # e.g. a text constant in the dynamics
+        raise ValueError(f"the env's first step failed: {exc}") from exc
+    obs = np.asarray(obs)
+    if obs.dtype.kind in "fiu" and not np.isfinite(obs).all():
+        raise ValueError(f"the env's first step returned a non-finite observation {obs.tolist()}")
+    if not np.isfinite(float(reward)):
+        raise ValueError(f"the env's first step returned a non-finite reward {reward!r}")
+
+
 def probe_agents(algos: list[str], env_factory, agent_args: dict) -> None:
     """Build each agent once (seed 0) so bad hyperparameters fail before any run."""
     from kac_gym.agents import make_agent
@@ -187,7 +250,8 @@ def probe_agents(algos: list[str], env_factory, agent_args: dict) -> None:
         try:
             env = env_factory()
             env.reset(seed=0)  # the env's constants are validated at reset
-        except (TypeError, ValueError, OverflowError) as exc:
+            probe_env_step(env)
+        except (TypeError, ValueError, OverflowError, ArithmeticError) as exc:
             raise UsageError(f"bad --env-arg: {exc}") from exc
         try:
             make_agent(algo, env, seed=0, **kwargs_for(algo, agent_args))

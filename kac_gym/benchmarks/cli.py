@@ -15,7 +15,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from kac_gym.benchmarks.checks import UsageError
+from kac_gym.benchmarks.checks import UsageError, float_option
 
 DEFAULT_OUT = "kac-bench-out"
 
@@ -112,7 +112,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
     p = sub.add_parser("energy", help="the unforced acrobot's total energy over a trial, "
                                       "per integrator (why the integrator matters)")
-    p.add_argument("--theta1", type=float, default=0.3,
+    p.add_argument("--theta1", type=float_option("theta1"), default=0.3,
                    help="start angle of link 1, rad, at rest (default: 0.3)")
     p.add_argument("--steps", type=int, default=300, help="0.2 s steps (default: 300, one trial)")
     p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT})")
@@ -211,12 +211,34 @@ def _plot_quietly(plot, out: Path) -> list[Path]:
         return []
 
 
+def check_plot_inputs(out: Path) -> None:
+    """The folder's config.json is kac-bench's and its CSVs are UTF-8 text, else ``UsageError``.
+
+    Names the file at fault (pandas would raise a bare ``UnicodeDecodeError``).
+    """
+    from kac_gym.benchmarks import store
+
+    if (out / "config.json").exists():
+        try:
+            store.load_config(out)
+        except store.ConfigMismatch as exc:
+            raise UsageError(str(exc)) from exc
+    for path in sorted([*out.glob("*.csv"), *out.glob("cells/*/*.csv")]):
+        try:
+            path.read_bytes().decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise UsageError(f"{path} is not UTF-8 text ({exc}); plot only folders written by "
+                             f"kac-bench") from exc
+        except OSError as exc:
+            raise UsageError(f"cannot read {path} ({exc.strerror or exc})") from exc
+
+
 def plot_command(args) -> None:
     """``kac-bench plot DIR``: every protocol's plots (and SB3 summaries), then a sweep's.
 
     Holds the folder's lock, as the commands that write it do.
     """
-    from kac_gym.benchmarks import protocols
+    from kac_gym.benchmarks import protocols, store
     from kac_gym.benchmarks.plots import MatplotlibMissing
 
     from kac_gym.benchmarks.store import FolderLocked, locked_out_dir
@@ -228,6 +250,7 @@ def plot_command(args) -> None:
         args.cleanup.enter_context(locked_out_dir(out))
     except FolderLocked as exc:
         raise UsageError(str(exc)) from None
+    check_plot_inputs(out)
     files = []
     try:
         for name in protocols.TABLES:
@@ -238,6 +261,14 @@ def plot_command(args) -> None:
             files += plot_sweep(out)
     except MatplotlibMissing as exc:
         raise UsageError(str(exc)) from exc
+    except (store.ConfigMismatch, store.CsvHeaderMismatch, store.CsvRowsInvalid) as exc:
+        raise UsageError(str(exc)) from exc
+    except KeyError as exc:  # a CSV without a column the plots need
+        raise UsageError(f"{args.dir}: a CSV lacks the column {exc}, so it is not kac-bench's; "
+                         f"plot only folders written by kac-bench") from exc
+    except ValueError as exc:  # pandas' ParserError / EmptyDataError, a malformed cell
+        raise UsageError(f"{args.dir}: a CSV is malformed ({exc}); plot only folders written "
+                         f"by kac-bench") from exc
     if not files:
         raise UsageError(f"no kac-bench CSVs to plot in {args.dir}")
     for path in files:

@@ -152,5 +152,12 @@ def throughput_command(args) -> None:
     require_range("numpy_steps", args.numpy_steps, 0)
     if args.sb3_steps:
         require_module("stable_baselines3", "sb3", "the SB3 rows (or pass --sb3-steps 0)")
+        from kac_gym.benchmarks.checks import UsageError
+        from kac_gym.benchmarks.protocols.sb3_models import HyperparamsError, load_hyperparams
+
+        try:  # read again by run_throughput; checked here, before any output
+            load_hyperparams("cartpole", ["sac", "ppo"], args.hyperparams)
+        except HyperparamsError as exc:
+            raise UsageError(str(exc)) from exc
     out = prepare_out_dir(args.out, getattr(args, "cleanup", None))
     run_throughput(args, algos, out)

@@ -32,7 +32,7 @@ import time
 
 import numpy as np
 
-from kac_gym.benchmarks.checks import UsageError
+from kac_gym.benchmarks.checks import UsageError, float_option
 from kac_gym.benchmarks.execution import Job, RunResult, TableRun
 from kac_gym.benchmarks.store import OutputSpec
 
@@ -46,6 +46,8 @@ EVAL_COLUMNS = ["algo", "run", "eval", "env_steps", "return_mean", "return_std",
 GYM_OUTPUT = OutputSpec(prefix=GYM_PREFIX, run_columns=RUN_COLUMNS, trial_columns=EVAL_COLUMNS,
                         trial_key="run")
 
+#: most evaluation points of one run (--budget / --eval-every)
+MAX_EVALUATIONS = 10_000
 #: the targets of issue 13 (``--target`` default); other envs have none
 DEFAULT_TARGETS = {"Pendulum-v1": -250.0, "MountainCarContinuous-v0": 90.0}
 #: base of the evaluation episodes' reset seeds (run seeds are ``run_seed`` uint32 draws)
@@ -197,7 +199,7 @@ def add_arguments(p) -> None:
                    help="env steps between evaluations (default: budget / 20)")
     p.add_argument("--eval-episodes", type=int, default=10,
                    help="deterministic evaluation episodes, held-out seeds (default: 10)")
-    p.add_argument("--target", type=float, default=None,
+    p.add_argument("--target", type=float_option("target"), default=None,
                    help="evaluation return that counts as reached (default: -250 on "
                         "Pendulum-v1, 90 on MountainCarContinuous-v0, none otherwise)")
     p.add_argument("--hyperparams", default=None,
@@ -261,6 +263,9 @@ def plan(args, request) -> TableRun:
     from kac_gym.benchmarks.protocols.gym_report import format_gym_table, summarize_gym
 
     every = _eval_every(args)
+    if args.budget // every > MAX_EVALUATIONS:  # each evaluation is a row held in memory
+        raise UsageError(f"--budget / --eval-every = {args.budget // every} evaluations per run, more "
+                         f"than the cap of {MAX_EVALUATIONS}; use a larger --eval-every")
     target = args.target if args.target is not None else DEFAULT_TARGETS.get(args.env)
     # SB3 hyperparameters are recorded per algorithm so that adding algorithms
     # to a folder (an allowed extension) keeps the stored ones comparable
