@@ -90,25 +90,84 @@ def test_huge_runs_is_a_usage_error(tmp_path, capsys):
 
 # ----------------------------------------------------------------------------- item 3
 
-def test_first_sigint_exits_within_seconds(tmp_path):
+#: a workload that can not finish before the signal (~2000 runs of up to 2000 trials, minutes of
+#: work): a run that ended first would exit 0 (the flake of issue 22), whatever the signal does
+SIGINT_ARGV = ["cartpole", "--runs", "2000", "--workers", "2", "--max-trials", "2000", "--algos", "kac",
+               "--quiet", "--no-plots"]
+#: seconds after config.json: warm-up (in the parent), forkserver start, worker start, runs
+SIGINT_OFFSETS = [0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0]
+
+
+def _interrupt(out, offset: float) -> tuple[int, str]:
+    """Start kac-bench in its own process group, SIGINT the group (as Ctrl-C does) ``offset`` s
+    after config.json appears; return (exit code, stderr). Fails if it is not done 15 s later."""
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "kac_gym.benchmarks", "cartpole", "--runs", "40", "--workers", "2",
-         "--max-trials", "60", "--algos", "kac", "--quiet", "--no-plots", "--out", str(tmp_path)],
-        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    deadline = time.time() + 60
-    while not (tmp_path / "config.json").exists() and time.time() < deadline:
-        time.sleep(0.05)  # the pool starts right after config.json is written
-    time.sleep(0.5)
-    proc.send_signal(signal.SIGINT)
+    proc = subprocess.Popen([sys.executable, "-m", "kac_gym.benchmarks", *SIGINT_ARGV, "--out", str(out)],
+                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            start_new_session=True)
     try:
-        proc.wait(timeout=15)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        pytest.fail("kac-bench did not exit within 15 s of SIGINT")
-    assert proc.returncode in (130, -signal.SIGINT)
-    frame = pd.read_csv(tmp_path / "cartpole_runs.csv")  # valid, maybe empty
-    assert list(frame.columns)[:3] == ["algo", "run", "seed"]
+        deadline = time.time() + 120
+        while not (out / "config.json").exists() and proc.poll() is None and time.time() < deadline:
+            time.sleep(0.01)  # config.json is written after the SIGINT handler is installed
+        time.sleep(offset)
+        assert proc.poll() is None, f"kac-bench ended before the signal: {proc.stderr.read()[-2000:]!r}"
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            _, err = proc.communicate(timeout=15)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f"kac-bench did not exit within 15 s of SIGINT (offset {offset} s)")
+        return proc.returncode, err.decode()
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
+def _check_interrupted(out, code: int, err: str) -> None:
+    assert code == 130, (code, err[-3000:])
+    assert "Traceback" not in err and "Error" not in err, err[-3000:]
+    assert "interrupted; finished runs are saved" in err
+    if (out / "cartpole_runs.csv").exists():  # not yet created at the earliest signals
+        frame = pd.read_csv(out / "cartpole_runs.csv")  # valid, maybe empty
+        assert list(frame.columns)[:3] == ["algo", "run", "seed"]
+
+
+def test_first_sigint_exits_within_seconds(tmp_path):
+    _check_interrupted(tmp_path, *_interrupt(tmp_path, 0.5))
+
+
+@pytest.mark.parametrize("offset", SIGINT_OFFSETS[::2])
+def test_sigint_during_start_up_exits_cleanly(tmp_path, offset):
+    """Ctrl-C at every phase of start-up: 130 within seconds, no traceback from any process."""
+    _check_interrupted(tmp_path, *_interrupt(tmp_path, offset))
+
+
+@pytest.mark.slow
+def test_fifty_sigints_during_pool_start_up(tmp_path):
+    """The issue's 50 SIGINTs (3 hung, 1 printed a traceback before): all exit 130, cleanly."""
+    for i in range(50):
+        out = tmp_path / f"run{i}"
+        _check_interrupted(out, *_interrupt(out, SIGINT_OFFSETS[i % len(SIGINT_OFFSETS)] + 0.01 * i))
+
+
+def test_a_swallowed_keyboard_interrupt_still_exits_130(tmp_path, monkeypatch, capsys):
+    """A KeyboardInterrupt that a finalizer swallowed ("Exception ignored in ...") is not lost."""
+    from kac_gym.benchmarks import interrupts
+
+    real = execution.iter_results
+
+    def swallowing(*args, **kwargs):
+        for i, result in enumerate(real(*args, **kwargs)):
+            if i == 0:
+                try:
+                    interrupts._handler(signal.SIGINT, None)  # what a SIGINT does ...
+                except KeyboardInterrupt:
+                    pass  # ... and what a __del__ does with it
+            yield result
+
+    monkeypatch.setattr(execution, "iter_results", swallowing)
+    assert run_cli(*KAC_ONLY, "--out", tmp_path) == 130
+    assert "interrupted" in capsys.readouterr().err
 
 
 # ----------------------------------------------------------------------------- item 6

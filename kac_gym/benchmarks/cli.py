@@ -309,9 +309,13 @@ def main(argv: list[str] | None = None) -> int:
     if getattr(args, "workers", 0) is None:
         args.workers = _default_workers()
     _setup_logging(args.quiet)
+    from kac_gym.benchmarks.interrupts import interrupted, recording_sigint
+
     try:
-        with contextlib.ExitStack() as args.cleanup:  # holds the --out lock until the end
+        with recording_sigint(), contextlib.ExitStack() as args.cleanup:  # the --out lock
             args.handler(args)
+            if interrupted():  # a KeyboardInterrupt swallowed by a finalizer
+                raise KeyboardInterrupt
     except UsageError as exc:
         args.parser.error(str(exc))   # prints usage + message, exits with code 2
     except KeyboardInterrupt:

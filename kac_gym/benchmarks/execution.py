@@ -25,12 +25,14 @@ Imported by workers: no pandas, no torch at module level.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import logging
 import multiprocessing
 import os
 import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Collection, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -40,6 +42,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from tqdm import tqdm
+
+from kac_gym.benchmarks.interrupts import raise_if_interrupted
 
 if TYPE_CHECKING:  # annotations only
     from kac_gym.benchmarks.store import OutputSpec
@@ -241,6 +245,7 @@ def run_jobs(jobs: Iterable[Job], total: int, task: Task, params: dict, *,
     ran = 0
     if first:
         results, kernels = _warm_up(first, task, {**params, **(warmup_params or {})}, desc)
+        raise_if_interrupted()
         if not throwaway:
             for result in results:
                 record(result)
@@ -252,6 +257,7 @@ def run_jobs(jobs: Iterable[Job], total: int, task: Task, params: dict, *,
               file=sys.stderr, dynamic_ncols=True) as bar:
         for result in iter_results(task, params, todo, workers=workers, backend=backend,
                                    address=address):
+            raise_if_interrupted()  # a Ctrl-C that a finalizer swallowed (kac_gym.benchmarks.interrupts)
             record(result)
             ran += 1
             worker_load_s += result.compile_s
@@ -359,15 +365,84 @@ def _pool_context():
     return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
 
 
+@contextlib.contextmanager
+def _sigint_blocked():
+    """Defer Ctrl-C while the block runs: a SIGINT meanwhile is acted on right after it.
+
+    Two things, because either alone leaves a gap:
+
+    - SIGINT is blocked in this thread (``pthread_sigmask``). Processes
+      started inside inherit the mask (fork and exec keep it), so Ctrl-C,
+      which the terminal sends to the whole process group, can not interrupt
+      a half-started forkserver or worker (a ``KeyboardInterrupt`` traceback
+      from its ``site`` import);
+    - Python's SIGINT handler is replaced by one that only records the
+      signal: another thread of this process that does not block SIGINT may
+      receive it, and Python would then raise ``KeyboardInterrupt`` in the
+      middle of the pool's own start-up code (between a worker's fork and
+      its registration: the worker is never stopped, and fails later).
+
+    On exit the mask and the handler are restored and a recorded SIGINT is
+    passed to the previous handler (``KeyboardInterrupt`` by default). Only
+    in the main thread, where Python handles signals.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT}) if hasattr(signal, "pthread_sigmask") else None
+    try:
+        yield
+    finally:
+        if mask is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a pending SIGINT is recorded now
+        signal.signal(signal.SIGINT, previous)
+        if caught and callable(previous):
+            previous(signal.SIGINT, None)
+
+
+def _start_pool_helpers(context) -> None:
+    """Start multiprocessing's resource tracker and forkserver with SIGINT blocked (they keep it).
+
+    Both are long-lived helper processes started on first use; a Ctrl-C
+    during their start-up printed a traceback ("Failed to import the site
+    module ... KeyboardInterrupt"), and one interrupted inside the pool's
+    start-up code could leave the pool's threads waiting at exit.
+    """
+    from multiprocessing import resource_tracker
+
+    # first, and outside the block: it blocks SIGINT itself while it spawns the
+    # tracker, then *unblocks* it (not restores), which would end our block
+    resource_tracker.ensure_running()
+    if context.get_start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        with _sigint_blocked():  # the forkserver's site import and preload, and its forks
+            forkserver.ensure_running()
+
+
 def _iter_process_pool(task, params, jobs, workers) -> Iterator[RunResult]:
-    """A ``ProcessPoolExecutor`` of ``workers`` processes, reused for all jobs."""
-    executor = ProcessPoolExecutor(max_workers=workers, mp_context=_pool_context(),
-                                   initializer=init_worker)
+    """A ``ProcessPoolExecutor`` of ``workers`` processes, reused for all jobs.
+
+    Ctrl-C: the helpers and the workers start with SIGINT blocked
+    (:func:`_start_pool_helpers`, each ``submit``, which may start a worker,
+    runs in :func:`_sigint_blocked`); workers then ignore it (``init_worker``).
+    So the parent alone gets the ``KeyboardInterrupt``, outside the pool's
+    own start-up code, and stops the pool (:func:`_terminate_pool`).
+    """
+    context = _pool_context()
+    _start_pool_helpers(context)
+    with _sigint_blocked():
+        executor = ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                                       initializer=init_worker)
     try:
         pending = set()
         for job in itertools.chain(jobs, [None]):
             if job is not None:
-                pending.add(executor.submit(task, job, params))
+                with _sigint_blocked():
+                    future = executor.submit(task, job, params)
+                pending.add(future)
                 if len(pending) < IN_FLIGHT_PER_WORKER * workers:
                     continue
             while pending and (job is None or len(pending) >= IN_FLIGHT_PER_WORKER * workers):
@@ -395,6 +470,9 @@ def _terminate_pool(executor: ProcessPoolExecutor) -> None:
         process.terminate()
     for process in processes:
         process.join(timeout=5)
+    manager = getattr(executor, "_executor_manager_thread", None)
+    if manager is not None:  # it ends once it sees the workers gone; do not leave it for exit
+        manager.join(timeout=5)
 
 
 def _ray_runtime_env() -> dict:
