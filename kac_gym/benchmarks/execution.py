@@ -489,12 +489,51 @@ def _ray_call(task, params, job):
     return task(job, params)
 
 
+#: Ray's switch of the node address: on (Linux's default), Ray replaces a loopback
+#: ``_node_ip_address`` by the machine's routable address
+#: (``ray._private.services.resolve_ip_for_localhost``), and its servers listen there and on
+#: ``*``; off, the node address stays 127.0.0.1 and every server binds it
+RAY_CLUSTER_SWITCH = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+
+
+def _ray_loopback_only():
+    """Make a local Ray instance keep 127.0.0.1 as its node address; returns the undo function.
+
+    Sets ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` for the processes Ray starts
+    (GCS server, raylet, agents, workers read it) and, if Ray is already
+    imported, the constant it was read into (the driver's own node-address
+    resolution). A single-node instance needs no routable address.
+    """
+    previous_env = os.environ.get(RAY_CLUSTER_SWITCH)
+    os.environ[RAY_CLUSTER_SWITCH] = "0"
+    constants = sys.modules.get("ray._private.ray_constants")
+    previous_constant = getattr(constants, "ENABLE_RAY_CLUSTER", None)
+    if constants is not None:
+        constants.ENABLE_RAY_CLUSTER = False
+
+    def restore() -> None:
+        if previous_env is None:
+            os.environ.pop(RAY_CLUSTER_SWITCH, None)
+        else:
+            os.environ[RAY_CLUSTER_SWITCH] = previous_env
+        if constants is not None:
+            constants.ENABLE_RAY_CLUSTER = previous_constant
+
+    return restore
+
+
 def _iter_ray(task, params, jobs, workers, address) -> Iterator[RunResult]:
     """Ray tasks, one CPU each; a local cluster of ``workers`` CPUs unless ``address``.
 
-    A local cluster listens on 127.0.0.1 only (no dashboard); at most
-    ``IN_FLIGHT_PER_WORKER`` tasks per worker are submitted ahead.
+    A local cluster listens on 127.0.0.1 only: no dashboard
+    (``include_dashboard=False``), node address 127.0.0.1
+    (``_node_ip_address``, kept by :func:`_ray_loopback_only`), so the GCS
+    server, the raylet, the dashboard agent, the runtime-env agent, the
+    driver's and the workers' gRPC servers all bind 127.0.0.1 (tested with
+    the sockets they open). At most ``IN_FLIGHT_PER_WORKER`` tasks per worker
+    are submitted ahead.
     """
+    restore = _ray_loopback_only() if not address else (lambda: None)
     import ray
 
     started_here = not ray.is_initialized()
@@ -523,3 +562,4 @@ def _iter_ray(task, params, jobs, workers, address) -> Iterator[RunResult]:
     finally:
         if started_here:
             ray.shutdown()
+        restore()
