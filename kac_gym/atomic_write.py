@@ -9,7 +9,10 @@ Used by the agents' ``save`` and by every whole-file write of ``kac-bench``
 File modes and links:
 
 - a new file gets the mode ``open()`` would give it (``0o666`` minus the
-  umask); a replaced file keeps its old mode;
+  umask); a replaced file keeps its permission bits, never a setuid,
+  setgid or sticky bit; a file without its owner's write bit (``0o444``)
+  is not replaced (``PermissionError``, as ``open(path, "w")`` gives any
+  user but root);
 - a symlink is **followed**: the file it points to is replaced and the link
   stays (as ``open(path, "w")`` would write through it);
 - the temporary file is named ``.NAME.PID.RANDOM.tmp``; one left by a process
@@ -79,9 +82,12 @@ def atomic_open(path, mode: str = "w", **kwargs):
     target = Path(os.path.realpath(path))  # follow symlinks
     remove_stale_temps(target)
     try:
-        file_mode = os.stat(target).st_mode & 0o7777
+        file_mode = os.stat(target).st_mode & 0o777  # no setuid / setgid / sticky bit
     except FileNotFoundError:
         file_mode = 0o666 & ~_umask()
+    else:
+        if not file_mode & 0o200:
+            raise PermissionError(f"{target} is read-only (mode {file_mode:#o}); not replacing it")
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.{os.getpid()}.", suffix=".tmp",
                                dir=target.parent)
     try:

@@ -13,7 +13,8 @@ ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "kac_gym" / "benchmarks"
 
 #: the modules of ``kac-bench cartpole``'s data path, in the order it enters them
-CARTPOLE_ROUTE = ["cli", "checks", "protocols.cartpole", "execution", "store", "statistics", "plots"]
+CARTPOLE_ROUTE = ["cli", "checks", "protocols.cartpole", "execution", "store", "statistics", "plots",
+                  "csv_columns", "interrupts"]
 
 
 def _modules() -> dict[str, Path]:
@@ -93,7 +94,7 @@ def test_one_atomic_writer():
 
 
 def test_cartpole_command_loads_only_its_route(tmp_path):
-    """``kac-bench cartpole`` (plots included) imports exactly the 7 route modules of kac_gym.benchmarks."""
+    """``kac-bench cartpole`` (plots included) imports exactly the 9 route modules of kac_gym.benchmarks."""
     pytest.importorskip("matplotlib")
     code = (
         "import json, sys\n"

@@ -46,7 +46,7 @@ from kac_gym.agents.presets import preset_for
 from kac_gym.agents.limits import (MAX_CELLS, MAX_OBS_DIM, MAX_PARTITIONS, MAX_STEPS, MAX_TILINGS,
                                   MAX_TIMESTEPS, MAX_TRIALS, check_int)
 from kac_gym.agents.observation_checks import checked_observation, checked_reward
-from kac_gym.agents.parameter_checks import parameter_problems
+from kac_gym.agents.parameter_checks import parameter_problems, unknown_hyperparameters
 from kac_gym.agents.serialization import open_agent_zip, write_agent_zip
 from kac_gym.jit import ensure_compiled
 
@@ -373,7 +373,10 @@ class BaseAgent:
         actions are the actor's mean (eq. 10); otherwise eq. (11)'s noise is
         added, drawn from the agent's Generator.
         """
-        obs = np.asarray(observation, dtype=np.float64)
+        obs = np.asarray(observation)
+        if obs.dtype.kind not in "fiu":  # complex, bool, object, str: not silently cast
+            raise ValueError(f"observation must hold real numbers, got dtype {obs.dtype}")
+        obs = obs.astype(np.float64, copy=False)
         shape = self.observation_space.shape
         if obs.shape == shape:
             batch = obs[None, :]
@@ -840,6 +843,9 @@ def _agent_from_data(cls, model):
         act_space = _space_from_json(data["action_space"])
         if not isinstance(data["hyperparameters"], dict):
             raise TypeError("hyperparameters must be an object")
+        unknown = unknown_hyperparameters(target, data["hyperparameters"])
+        if unknown:
+            raise ValueError(f"unknown hyperparameter(s) {unknown} for {target.__name__}")
         agent = target.__new__(target)
         agent._setup(obs_space, act_space, data["hyperparameters"], None, 0)
         agent.rng.bit_generator.state = data["rng_state"]

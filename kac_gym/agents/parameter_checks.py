@@ -11,6 +11,11 @@ One list, so that an agent can not be given through ``set_parameters`` what
 - a diagonal covariance (``covariance="diagonal"``, held in ``z``) has no
   negative variance.
 
+A model file's hyperparameters may only name the agent class' own
+arguments (:func:`unknown_hyperparameters`; ``load()`` refuses others).
+Missing optional ones (options added after the file was saved) take the
+class' defaults, as the constructor would give them.
+
 RLS-TD's P (Fast-AHC) is not symmetric in general, so only its finiteness is
 checked. :func:`parameter_problems` returns the problems as
 ``(name, problem)`` pairs; the callers raise their own error type
@@ -23,7 +28,7 @@ import numpy as np
 
 from kac_gym.agents.agent_step import CRITIC_DIAGONAL_KALMAN, CRITIC_KALMAN
 
-__all__ = ["covariance_problem", "parameter_problems"]
+__all__ = ["covariance_problem", "parameter_problems", "unknown_hyperparameters"]
 
 
 def covariance_problem(P: np.ndarray) -> str | None:
@@ -55,3 +60,19 @@ def parameter_problems(critic_kind: int, arrays: dict[str, np.ndarray]) -> list[
     elif critic_kind == CRITIC_DIAGONAL_KALMAN and "z" in arrays and np.any(arrays["z"] < 0):
         problems.append(("z", "holds a negative variance"))
     return problems
+
+
+def unknown_hyperparameters(cls, hyperparameters: dict) -> list[str]:
+    """The keys of ``hyperparameters`` that are not keyword arguments of the agent class ``cls``."""
+    import inspect
+
+    from kac_gym.agents.generic_preset import ADAPTATION_DEFAULTS
+
+    known: set[str] = set()
+    for klass in cls.__mro__:
+        init = klass.__dict__.get("__init__")
+        if init is not None:
+            known |= set(inspect.signature(init).parameters)
+    known |= set(getattr(cls, "_own_hyperparameters", ())) | set(ADAPTATION_DEFAULTS)
+    known -= {"self", "env", "seed", "verbose", "tensorboard_log", "own"}
+    return sorted(str(key) for key in hyperparameters if key not in known)

@@ -275,6 +275,9 @@ class AgentZip:
             raise CorruptModelError(source, None, f"has {len(infos)} members, more than the cap "
                                                   f"of {MAX_MEMBERS}")
         self._infos = {info.filename: info for info in infos}
+        if len(self._infos) != len(infos):  # zipfile would read the last one of each name
+            twice = sorted({i.filename for i in infos if sum(j.filename == i.filename for j in infos) > 1})
+            raise CorruptModelError(source, None, f"holds member(s) {twice} more than once")
         if _DATA not in self._infos:
             raise CorruptModelError(source, None, f"is not a kac_gym agent file (no {_DATA} inside)")
         self.array_names = sorted(name[len(_ARRAYS):-4] for name in self._infos
