@@ -26,7 +26,7 @@ from model_files import build_zip, saved_members
 
 #: examples per property: (fast corpus, slow corpus)
 EXAMPLES = {"model_bytes": (300, 3000), "model_json": (200, 2000), "actions": (300, 3000),
-            "states": (300, 3000), "constructor": (120, 1200), "cli": (25, 150)}
+            "states": (300, 3000), "env_outputs": (80, 800), "constructor": (120, 1200), "cli": (25, 150)}
 #: seconds one example may take (a hang fails the test instead of running on)
 EXAMPLE_SECONDS = 20.0
 
@@ -235,6 +235,86 @@ def test_fuzz_env_states(env_id, state, action, steps):
 @given(**_state_args)
 def test_fuzz_env_states_large(env_id, state, action, steps):
     _state_property(env_id, state, action, steps)
+
+
+# ----------------------------------------------------------------------------- env outputs in learn()
+#
+# A wrapper returns observations of the wrong shape, dtype or range, and rewards that are NaN,
+# infinite or huge (issue 19): learn() raises a ValueError naming the observation or the reward,
+# or trains with finite weights, or warns that the weights diverged. Never a crash.
+
+_OBS_EDITS = {
+    "identity": lambda o, x: o,
+    "scaled": lambda o, x: o * x,                      # any range, inf / NaN included
+    "shifted": lambda o, x: o + x,
+    "longer": lambda o, x: np.append(o, x),
+    "tiled": lambda o, x: np.tile(o, 64) * 50,
+    "shorter": lambda o, x: o[:2],
+    "empty": lambda o, x: o[:0],
+    "2d": lambda o, x: o[None],
+    "scalar": lambda o, x: np.float64(x),
+    "complex": lambda o, x: o + 1j * x,
+    "bool": lambda o, x: o > x,
+    "int": lambda o, x: (o * 100).astype(np.int64),
+    "float16": lambda o, x: o.astype(np.float16),
+    "object": lambda o, x: np.array([*o, None])[:4],
+    "list": lambda o, x: [float(v) for v in o],
+}
+_value = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
+                   st.sampled_from([1e308, -1e308, 1e300, 1e-300, 0.0, 50.0]))
+
+
+class _Hostile(gym.Wrapper):
+    def __init__(self, env, obs_edit, x, reward, at):
+        super().__init__(env)
+        self.obs_edit, self.x, self.reward, self.at, self.count = obs_edit, x, reward, at, 0
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self.count += 1
+        if self.count >= self.at:
+            obs = _OBS_EDITS[self.obs_edit](obs, self.x)
+            reward = self.reward if self.reward is not None else reward
+        return obs, reward, terminated, truncated, info
+
+
+def _env_output_property(cls, obs_edit, x, reward, at):
+    import warnings
+
+    agent = cls(_Hostile(gym.make("KACCartPole-v0"), obs_edit, x, reward, at), seed=0)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            _timed(agent.learn, 40)
+        except ValueError as exc:
+            assert "the env returned" in str(exc), exc
+            assert np.isfinite(agent.v).all() and np.isfinite(agent.w).all()  # stopped before
+            return
+    diverged = any("diverged" in str(w.message) for w in caught)
+    assert diverged or (np.isfinite(agent.v).all() and np.isfinite(agent.w).all())
+    assert agent.num_timesteps == 40
+
+
+_env_output_args = dict(cls=st.sampled_from([KACAgent, FastAHCAgent, ACAgent]),
+                        obs_edit=st.sampled_from(sorted(_OBS_EDITS)), x=_value,
+                        reward=st.one_of(st.none(), _value), at=st.integers(1, 30))
+
+
+@_settings("env_outputs", slow=False)
+@given(**_env_output_args)
+def test_fuzz_env_outputs_in_learn(cls, obs_edit, x, reward, at):
+    _env_output_property(cls, obs_edit, x, reward, at)
+
+
+@pytest.mark.slow
+@_settings("env_outputs", slow=True)
+@given(**_env_output_args)
+def test_fuzz_env_outputs_in_learn_large(cls, obs_edit, x, reward, at):
+    _env_output_property(cls, obs_edit, x, reward, at)
 
 
 # ----------------------------------------------------------------------------- constructor
