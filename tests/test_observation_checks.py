@@ -62,11 +62,13 @@ def test_every_wrong_observation_is_a_value_error():
 
 
 @pytest.mark.slow
-def test_the_kernels_stay_inside_their_arrays_for_every_accepted_observation(request):
+def test_the_kernels_stay_inside_their_arrays_for_every_accepted_observation(request, tmp_path_factory):
     """Under NUMBA_BOUNDSCHECK=1 (kernels compiled with bounds checks, in their own cache):
     observations of any magnitude, the bounds, float32 extremes and int dtypes through learn(),
     predict() and value() for every address mode raise no IndexError."""
-    cache = request.config.cache.mkdir("numba-boundscheck")
+    pytest_cache = getattr(request.config, "cache", None)  # absent with -p no:cacheprovider
+    cache = (pytest_cache.mkdir("numba-boundscheck") if pytest_cache is not None
+             else tmp_path_factory.mktemp("numba-boundscheck"))
     proc = _run([str(TESTS / "obs_bounds_cases.py")],
                 env={"NUMBA_BOUNDSCHECK": "1", "NUMBA_CACHE_DIR": str(cache)}, timeout=900)
     assert proc.returncode == 0 and proc.stdout.strip() == "ok", proc.stderr[-3000:]
