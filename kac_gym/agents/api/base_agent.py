@@ -55,7 +55,8 @@ from kac_gym.agents.api.sb3_signature import accept_policy_argument, check_load_
 from kac_gym.agents.kernels.traces import trace_support
 from kac_gym.agents.api.trials import TrialsResult, run_learn_trials
 from kac_gym.agents.api.validation import (check_box, check_choice, check_float, check_timesteps,
-                                       finite_observation, resolve_ranges)
+                                       resolve_ranges)
+from kac_gym.agents.api.observation_checks import checked_observation, checked_reward
 
 __all__ = ["BaseAgent", "TrialsResult", "register_agent_class", "seeded_streams"]
 
@@ -292,7 +293,10 @@ class BaseAgent:
         actions are the actor's mean (eq. 10); otherwise eq. (11)'s noise is
         added, drawn from the agent's Generator.
         """
-        obs = np.asarray(observation, dtype=np.float64)
+        obs = np.asarray(observation)
+        if obs.dtype.kind not in "fiu":  # complex, bool, object, str: not silently cast
+            raise ValueError(f"observation must hold real numbers, got dtype {obs.dtype}")
+        obs = obs.astype(np.float64, copy=False)
         shape = self.observation_space.shape
         if obs.shape == shape:
             batch = obs[None, :]
@@ -376,6 +380,7 @@ class BaseAgent:
             cb.on_training_start(locals(), globals())
             cb.on_rollout_start()
         packed = self._packed_args()
+        obs_shape = self.observation_space.shape  # checked at every step (observation_checks)
         learn_step = learn_step_kernel(self.critic_kind)
         P, p_diag, trace, support = self._critic_arrays()
         cached = False  # the cells of obs are already in packed[0] (obs is the last s')
@@ -390,13 +395,13 @@ class BaseAgent:
                     a_mean, a_noisy, sigma = act_packed(self.w, self.v, packed[0], packed[5],
                                                         self.rng.standard_normal())
                 else:
-                    a_mean, a_noisy, sigma = policy_packed(finite_observation(obs), self.w, self.v, *packed,
+                    a_mean, a_noisy, sigma = policy_packed(checked_observation(obs, obs_shape), self.w, self.v, *packed,
                                                            self.rng.standard_normal())
                 action = self._env_action(a_noisy)
                 new_obs, reward, terminated, truncated, info = env.step(action)
                 self.num_timesteps += 1
-                reward, terminated = float(reward), bool(terminated)
-                learn_step(finite_observation(new_obs), reward, terminated, self.v, P, p_diag, trace, support,
+                reward, terminated = checked_reward(reward, self.num_timesteps), bool(terminated)
+                learn_step(checked_observation(new_obs, obs_shape), reward, terminated, self.v, P, p_diag, trace, support,
                            self.stats, self._work, self.w, *packed, a_mean, a_noisy, sigma)
                 cached = True  # cleared below when obs becomes a reset observation
                 ep_reward += reward

@@ -15,7 +15,8 @@ import numpy as np
 
 from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.limits import MAX_OBS_DIM, MAX_TIMESTEPS, check_int
-from kac_gym.agents.api.serialization import check_covariance, open_agent_zip, write_agent_zip
+from kac_gym.agents.api.parameter_checks import parameter_problems, unknown_hyperparameters
+from kac_gym.agents.api.serialization import open_agent_zip, write_agent_zip
 
 __all__ = ["agent_from_data", "load_agent", "register_agent_class", "renamed_format1", "save_agent",
            "set_agent_parameters", "stored_name"]
@@ -44,6 +45,9 @@ def set_agent_parameters(agent, load_path_or_dict, exact_match: bool) -> None:
         if array.shape != current[name].shape:
             raise ValueError(f"parameter {name!r} has shape {array.shape}, expected {current[name].shape}")
         checked[name] = array
+    after = {**current, **{name: np.asarray(a, dtype=current[name].dtype) for name, a in checked.items()}}
+    for name, problem in parameter_problems(agent.critic_kind, after):
+        raise ValueError(f"parameter {name!r} {problem}; nothing was changed (load() refuses it too)")
     for name, array in checked.items():
         current[name][...] = array
 
@@ -88,11 +92,8 @@ def load_agent(cls, path, env=None):
             name = stored_name(model, agent, key)
             if name is not None:
                 model.read_into(name, current)
-        kind = CriticKind(agent.critic_kind)
-        if kind == CriticKind.KALMAN:  # RLS-TD's P is not symmetric in general
-            check_covariance(model, agent.P)
-        elif kind == CriticKind.DIAGONAL_KALMAN and np.any(agent.p_diag < 0):
-            raise model.error(f"arrays/{stored_name(model, agent, 'p_diag')}.npy", "holds a negative variance")
+        for name, problem in parameter_problems(agent.critic_kind, agent._arrays()):
+            raise model.error(f"arrays/{stored_name(model, agent, name) or name}.npy", problem)
     if env is not None:
         agent.set_env(env)
     return agent
@@ -145,6 +146,9 @@ def agent_from_data(cls, model):
         act_space = space_from_json(data["action_space"])
         if not isinstance(data["hyperparameters"], dict):
             raise TypeError("hyperparameters must be an object")
+        unknown = unknown_hyperparameters(target, data["hyperparameters"])
+        if unknown:
+            raise ValueError(f"unknown hyperparameter(s) {unknown} for {target.__name__}")
         agent = target.__new__(target)
         agent._setup(obs_space, act_space, data["hyperparameters"], None, 0)
         agent.rng.bit_generator.state = data["rng_state"]
