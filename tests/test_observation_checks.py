@@ -18,7 +18,7 @@ import pytest
 
 import kac_gym  # noqa: F401
 from kac_gym.agents import ACAgent, KACAgent
-from kac_gym.agents.observation_checks import checked_observation
+from kac_gym.agents.api.observation_checks import checked_observation
 
 ROOT = Path(__file__).resolve().parent.parent
 TESTS = Path(__file__).resolve().parent

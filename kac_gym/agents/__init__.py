@@ -26,7 +26,8 @@ MOVED_MODULES = {
     "agent_step": "loops.step", "fused_loop": "loops.fused_loop",
     **{name: f"api.{name}" for name in ("ac", "base_agent", "controls", "env_checks", "fast_ahc",
                                         "generic_preset", "kac", "logger", "params_doc", "presets",
-                                        "serialization")},
+                                        "serialization", "observation_checks", "parameter_checks",
+                                        "sb3_signature")},
 }
 for _old, _new in MOVED_MODULES.items():
     sys.modules[f"{__name__}.{_old}"] = importlib.import_module(f"{__name__}.{_new}")

@@ -24,6 +24,12 @@ reading). That gives:
 - the printed address mode ``hashing="paper"`` (the only one that learns at
   the paper's N = 80 / 30), P0 = beta I with the printed beta;
 - Fast-AHC's lambda = 0.6 and AC's critic step size 0.01 (not given).
+
+On the acrobot the default (``preset="default"``) is the tile-coded reading
+each agent chose by the pre-registered rule of ``benchmarks/REPLICATION.md``
+("Acrobot on the book's physics"): the paper's agents reach the goal of the
+book's acrobot in <= 0.1% of trials, these in 95-97%.
+``preset="paper"`` gives the paper's values (``ACROBOT_PAPER_PRESET``).
 """
 
 from __future__ import annotations
@@ -65,8 +71,29 @@ ACROBOT_PAPER_PRESET: dict = {
     "obs_high": (math.pi, math.pi, 4.0 * math.pi, 9.0 * math.pi),
 }
 
-#: Acrobot, the default: the paper's until the acrobot study chooses a reading
-ACROBOT_PRESET: dict = dict(ACROBOT_PAPER_PRESET)
+#: The tile-coded reading T of the acrobot study (the generic preset's options on the acrobot)
+ACROBOT_TILE_CODED: dict = {
+    "hashing": "hash", "tilings": "asymmetric", "n_tilings": 8, "n_partitions": 8,
+    "actor_cells": 4096, "critic_cells": 4096, "alpha": 0.1, "k1": 1.0, "k2": 0.0, "gamma": 0.99,
+    "sigma_reading": "std", "step_size_per_tiling": True, "td_scale_rate": 1e-3, "clip_aware": True,
+}
+
+#: Acrobot, the default: per agent, the point of the study's sweeps that its rule chose
+#: (selection seeds; REPLICATION.md, "Acrobot on the book's physics"), eq. (22)'s CMAC ranges
+ACROBOT_PRESET: dict = {
+    **ACROBOT_PAPER_PRESET,
+    **ACROBOT_TILE_CODED,
+    "per_agent": {
+        # T with 32 tilings: KAC(lambda), diagonal P
+        "KACAgent": {"n_tilings": 32, "lam": 0.9, "beta": 1.0, "covariance": "diagonal",
+                     "process_noise": 0.0},
+        "FrozenAgent": {"n_tilings": 32},  # KAC's initial policy
+        # T without the clip-aware actor: TD(lambda)
+        "ACAgent": {"clip_aware": False, "lam": 0.9, "critic_lr": 0.1},
+        # T with a 256-cell critic (RLS-TD(lambda)'s N x N P: the largest its cells afforded)
+        "FastAHCAgent": {"critic_cells": 256, "lam": 0.9, "beta": 1.0},
+    },
+}
 
 #: Any other env: the generic preset, chosen by measurement off the paper's tasks
 #: (:mod:`kac_gym.agents.api.generic_preset`).

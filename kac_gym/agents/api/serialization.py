@@ -396,9 +396,9 @@ def open_agent_zip(target):
 def check_covariance(model: AgentZip, P: np.ndarray) -> None:
     """``P`` (loaded from ``model``) is symmetric and positive definite, else CorruptModelError.
 
-    The test of :func:`kac_gym.agents.parameter_checks.covariance_problem`.
+    The test of :func:`kac_gym.agents.api.parameter_checks.covariance_problem`.
     """
-    from kac_gym.agents.parameter_checks import covariance_problem
+    from kac_gym.agents.api.parameter_checks import covariance_problem
 
     problem = covariance_problem(P)
     if problem is not None:

@@ -23,7 +23,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from kac_gym.benchmarks.plots import pyplot, save
 
@@ -157,9 +156,15 @@ def _panels(plt, out, summary, x_key, other_keys, algos, column, ylabel, lo, hi)
 
 def _heatmap(plt, out, summary, swept, algos, column, label) -> list[Path]:
     """One annotated panel per algorithm: ``column`` over the two swept settings."""
+    import pandas as pd
+
     rows_key, cols_key = swept
-    row_values = list(dict.fromkeys(summary[rows_key].astype(str)))
-    col_values = list(dict.fromkeys(summary[cols_key].astype(str)))
+
+    def text(value) -> str:  # a setting's label; a point without it (NaN / NA) is "-"
+        return "-" if pd.isna(value) else str(value)
+
+    row_values = list(dict.fromkeys(text(v) for v in summary[rows_key]))
+    col_values = list(dict.fromkeys(text(v) for v in summary[cols_key]))
     fig, axes = plt.subplots(1, len(algos), figsize=(3.2 + 2.2 * len(algos) * max(
         1, len(col_values) / 3), 0.6 * len(row_values) + 2.2), squeeze=False)
     finite = summary[column][np.isfinite(summary[column].astype(float))]
@@ -169,7 +174,7 @@ def _heatmap(plt, out, summary, swept, algos, column, label) -> list[Path]:
         s = summary[summary["algo"] == algo]
         grid = np.full((len(row_values), len(col_values)), np.nan)
         for r in s.to_dict("records"):
-            grid[row_values.index(str(r[rows_key])), col_values.index(str(r[cols_key]))] = r[column]
+            grid[row_values.index(text(r[rows_key])), col_values.index(text(r[cols_key]))] = r[column]
         image = ax.imshow(grid, vmin=vmin, vmax=vmax, cmap="viridis", aspect="auto")
         for (i, j), value in np.ndenumerate(grid):
             text = "-" if not np.isfinite(value) else (
