@@ -23,6 +23,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from kac_gym.benchmarks.plots import pyplot, save
 
@@ -156,15 +157,13 @@ def _panels(plt, out, summary, x_key, other_keys, algos, column, ylabel, lo, hi)
 
 def _heatmap(plt, out, summary, swept, algos, column, label) -> list[Path]:
     """One annotated panel per algorithm: ``column`` over the two swept settings."""
-    import pandas as pd
-
     rows_key, cols_key = swept
 
-    def text(value) -> str:  # a setting's label; a point without it (NaN / NA) is "-"
+    def label_of(value) -> str:  # a setting's label; a point without it (NaN / NA) is "-"
         return "-" if pd.isna(value) else str(value)
 
-    row_values = list(dict.fromkeys(text(v) for v in summary[rows_key]))
-    col_values = list(dict.fromkeys(text(v) for v in summary[cols_key]))
+    row_values = list(dict.fromkeys(label_of(v) for v in summary[rows_key]))
+    col_values = list(dict.fromkeys(label_of(v) for v in summary[cols_key]))
     fig, axes = plt.subplots(1, len(algos), figsize=(3.2 + 2.2 * len(algos) * max(
         1, len(col_values) / 3), 0.6 * len(row_values) + 2.2), squeeze=False)
     finite = summary[column][np.isfinite(summary[column].astype(float))]
@@ -174,7 +173,7 @@ def _heatmap(plt, out, summary, swept, algos, column, label) -> list[Path]:
         s = summary[summary["algo"] == algo]
         grid = np.full((len(row_values), len(col_values)), np.nan)
         for r in s.to_dict("records"):
-            grid[row_values.index(text(r[rows_key])), col_values.index(text(r[cols_key]))] = r[column]
+            grid[row_values.index(label_of(r[rows_key])), col_values.index(label_of(r[cols_key]))] = r[column]
         image = ax.imshow(grid, vmin=vmin, vmax=vmax, cmap="viridis", aspect="auto")
         for (i, j), value in np.ndenumerate(grid):
             text = "-" if not np.isfinite(value) else (
