@@ -39,7 +39,9 @@ def test_no_entry_for_the_papers_envs():
         env = gym.make(env_id)
         for cls in (KACAgent, FastAHCAgent, ACAgent, FrozenAgent):
             assert lookup.entry_for(env, cls) is None
-            assert env_preset(env, cls) == preset_for(env)
+            preset = preset_for(env)
+            per_agent = preset.pop("per_agent", {}).get(cls.__name__, {})
+            assert env_preset(env, cls) == {**preset, **per_agent}
 
 
 @pytest.mark.parametrize("cls,env_id", [(c, e) for c, e, _ in _entries()])

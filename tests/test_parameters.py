@@ -101,10 +101,10 @@ def test_set_parameters_refuses_what_load_refuses_in_a_covariance():
         with pytest.raises(ValueError, match=f"'P' is not {problem}"):
             agent.set_parameters({"P": P}, exact_match=False)
     diagonal = KACAgent("KACCartPole-v0", seed=0, covariance="diagonal")
-    z = diagonal.get_parameters()["z"]
-    z[3] = -1e-3
-    with pytest.raises(ValueError, match="'z' holds a negative variance"):
-        diagonal.set_parameters({"z": z}, exact_match=False)
+    p_diag = diagonal.get_parameters()["p_diag"]
+    p_diag[3] = -1e-3
+    with pytest.raises(ValueError, match="'p_diag' holds a negative variance"):
+        diagonal.set_parameters({"p_diag": p_diag}, exact_match=False)
     # Fast-AHC's RLS-TD P is not symmetric in general: an asymmetric one is accepted
     fast = FastAHCAgent("KACCartPole-v0", seed=0).learn(300)
     fast.set_parameters(fast.get_parameters())
