@@ -47,7 +47,9 @@ def _check_episodes(runs: pd.DataFrame, trials: pd.DataFrame) -> None:
 
 def test_acrobot_csv_schema_and_goal_is_success(tmp_path):
     pytest.importorskip("stable_baselines3")
-    runs, trials = _acrobot(tmp_path, "a2c,kac,fast-ahc")
+    # the 2.5 N m acrobot with the paper's agents, where these seeds reach the goal in this budget
+    runs, trials = _acrobot(tmp_path, "a2c,kac,fast-ahc", 2, 1, "--env-arg", "max_torque=2.5",
+                            "--agent-arg", "kac:preset=\"paper\"", "--agent-arg", "fast-ahc:preset=\"paper\"")
     assert list(runs.columns) == RUN_COLUMNS
     assert list(trials.columns) == TRIAL_COLUMNS
     assert list(runs["algo"]) == ["a2c", "a2c", "kac", "kac", "fast-ahc", "fast-ahc"]
@@ -116,9 +118,10 @@ def test_split_at_first_success_gives_the_same_episodes(algo):
     from kac_gym.benchmarks.execution import make_env
 
     kw = dict(max_steps=300, record_trajectory=False)
-    one = make_agent(algo, make_env("acrobot", 300), seed=3).learn_trials(
+    env_kw = {"max_torque": 2.5}  # the paper's agents reach the goal there within 6000 steps
+    one = make_agent(algo, make_env("acrobot", 300, env_kw), seed=3, preset="paper").learn_trials(
         6000, stop_on_success=False, total_timesteps=6000, **kw)
-    agent = make_agent(algo, make_env("acrobot", 300), seed=3)
+    agent = make_agent(algo, make_env("acrobot", 300, env_kw), seed=3, preset="paper")
     first = agent.learn_trials(6000, stop_on_success=True, total_timesteps=6000, **kw)
     rest = agent.learn_trials(6000, stop_on_success=False, total_timesteps=6000 - first.env_steps,
                               **kw)

@@ -283,16 +283,9 @@ _env_output_args = dict(cls=st.sampled_from([KACAgent, FastAHCAgent, ACAgent]),
                         reward=st.one_of(st.none(), _value), at=st.integers(1, 30))
 
 
-@_settings("env_outputs", slow=False)
+@_settings("env_outputs")
 @given(**_env_output_args)
 def test_fuzz_env_outputs_in_learn(cls, obs_edit, x, reward, at):
-    _env_output_property(cls, obs_edit, x, reward, at)
-
-
-@pytest.mark.slow
-@_settings("env_outputs", slow=True)
-@given(**_env_output_args)
-def test_fuzz_env_outputs_in_learn_large(cls, obs_edit, x, reward, at):
     _env_output_property(cls, obs_edit, x, reward, at)
 
 

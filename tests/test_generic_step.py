@@ -63,10 +63,10 @@ def test_generic_preset_applies_off_the_papers_envs_only():
     assert ACAgent("Pendulum-v1").hyperparameters["lam"] == GENERIC_PRESET["per_agent"]["ACAgent"]["lam"]
     for env_id in ("KACCartPole-v0", "KACAcrobot-v0"):
         for cls in (KACAgent, FastAHCAgent, ACAgent):
-            h = cls(env_id).hyperparameters
+            h = cls(env_id, preset="paper").hyperparameters
             assert h["hashing"] == "paper" and h["tilings"] == "uniform"
             assert not h["step_size_per_tiling"] and h["td_scale_rate"] == 0.0 and not h["clip_aware"]
-        h = KACAgent(env_id).hyperparameters
+        h = KACAgent(env_id, preset="paper").hyperparameters
         assert (h["lam"], h["covariance"], h["process_noise"]) == (0.0, "full", 0.0)
 
 

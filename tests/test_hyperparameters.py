@@ -15,7 +15,7 @@ def test_cartpole_preset_is_table_one():
 
 
 def test_acrobot_preset_is_section_four():
-    agent = KACAgent("KACAcrobot-v0")
+    agent = KACAgent("KACAcrobot-v0", preset="paper")
     h = agent.hyperparameters
     assert (h["actor_cells"], h["critic_cells"], h["gamma"], h["alpha"], h["beta"]) == (100, 80, 0.9, 0.2, 0.01)
     assert agent.P.shape == (80, 80) and np.array_equal(agent.P, 0.01 * np.eye(80))

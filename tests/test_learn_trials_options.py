@@ -55,6 +55,7 @@ def _assert_same(a, b):
 
 
 def _pair(cls, env_id, kwargs):
+    kwargs = {"preset": "paper", **kwargs}  # the options on top of the paper's values, on both envs
     return cls(gym.make(env_id), seed=5, **kwargs), cls(gym.make(env_id), seed=5, **kwargs)
 
 

@@ -26,7 +26,8 @@ def test_vec_env_of_one_env_is_unwrapped(cls):
     assert agent.env is venv.envs[0]
     assert agent.get_env() is venv
     # the acrobot preset is found through DummyVecEnv, Monitor and gymnasium's wrappers
-    assert agent.hyperparameters["critic_cells"] == ACROBOT_PRESET["critic_cells"]
+    per_agent = ACROBOT_PRESET["per_agent"].get(cls.__name__, {})
+    assert agent.hyperparameters["critic_cells"] == per_agent.get("critic_cells", ACROBOT_PRESET["critic_cells"])
     assert agent.hyperparameters["obs_high"] == list(ACROBOT_PRESET["obs_high"])
     agent.learn(300)
     assert agent.num_timesteps == 300

@@ -39,7 +39,10 @@ COMMON_PARAMS = """\
 :param seed: seeds the agent's Generator and the env's first reset
 :param verbose: 0 silent, 1 print the log of ``learn`` at every dump
 :param tensorboard_log: folder of TensorBoard runs (SB3's logger; needs the ``sb3`` and
-    ``tensorboard`` extras), or None"""
+    ``tensorboard`` extras), or None
+:param preset: ``"default"`` (the env's documented best reading: on the acrobot the tile-coded
+    reading of ``benchmarks/REPLICATION.md``) or ``"paper"`` (Table I and section IV as printed;
+    the paper's two envs only), see :mod:`kac_gym.agents.api.presets`"""
 
 #: the ``env`` argument, the first of every agent
 ENV_PARAM = """\
