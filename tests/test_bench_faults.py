@@ -142,9 +142,9 @@ def test_sigint_during_start_up_exits_cleanly(tmp_path, offset):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="known: on a loaded machine about 1 SIGINT in 50, ~3.2 s after "
-                   "start, still leaves kac-bench running past 15 s (seen in 2 of 3 full runs beside a "
-                   "benchmark; 50 of 50 exit on an idle machine); issue 19 item 4 stays open")
+@pytest.mark.xfail(strict=False, reason="known: about 1 SIGINT in 50, ~3 s after start, still leaves "
+                   "kac-bench running past 15 s (seen in 3 of 4 runs under pytest -n 2; cause not yet "
+                   "found); issue 19 item 4 stays open")
 def test_fifty_sigints_during_pool_start_up(tmp_path):
     """The issue's 50 SIGINTs (3 hung, 1 printed a traceback before): all exit 130, cleanly."""
     for i in range(50):
