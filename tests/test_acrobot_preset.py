@@ -44,3 +44,21 @@ def test_preset_paper_keeps_the_papers_agents():
         make_agent("kac", gym.make("KACAcrobot-v0"), preset="book")
     with pytest.raises(ValueError, match="KACCartPole-v0 and KACAcrobot-v0 only"):
         make_agent("kac", gym.make("Pendulum-v1"), preset="paper")
+
+
+@pytest.mark.parametrize("name,algo", [("T", "kac"), ("lambda 0 (the paper's TD(0) critic)", "kac"), ("T", "ac")])
+def test_the_committed_ablation_reproduces_at_todays_code(name, algo):
+    """Seed 0 of three ablation cells (recorded before the agents' restructure): the same trials."""
+    import numpy as np
+    import pandas as pd
+
+    from kac_gym.benchmarks.execution import make_env, run_seed
+    from kac_gym.benchmarks.sweep.config import load_sweep
+
+    config = load_sweep(str(ROOT / "benchmarks" / "sweeps" / "acrobot_book_ingredients.toml"))
+    cell = config.cell(next(p for p in config.points if p.name == name), algo)
+    agent = make_agent(algo, make_env("acrobot", 300, cell.env_kwargs), seed=run_seed(0, 0), **cell.agent_kwargs)
+    res = agent.learn_trials(max_trials=1000, max_steps=300, stop_on_success=False, record_trajectory=False)
+    stored = pd.read_csv(SWEEPS[0] / "cells" / cell.key / "acrobot_trials.csv")
+    stored = stored[stored["seed"] == run_seed(0, 0)]
+    assert np.array_equal(stored["steps"].to_numpy(), res.trial_steps)
