@@ -28,12 +28,10 @@ DEGENERATE = 0.10
 def candidates(folder: Path) -> pd.DataFrame:
     """One row per point and algorithm of a sweep folder, with the controls' success at that point."""
     summary = pd.read_csv(folder / "sweep_summary.csv", keep_default_na=False, na_values=[""])
-    points = pd.read_csv(folder / "sweep_points.csv", keep_default_na=False, na_values=[""])
     rows = []
     for point, group in summary.groupby("point", sort=True):
         by_algo = group.set_index("algo")
         controls = {c: float(by_algo.loc[c, "success_rate"]) for c in CONTROLS if c in by_algo.index}
-        settings = points[points["point"] == point].iloc[0].to_dict()
         for algo in AGENTS:
             if algo not in by_algo.index:
                 continue
@@ -46,8 +44,7 @@ def candidates(folder: Path) -> pd.DataFrame:
                          "mean_ci": f"[{r['mean_ci_low']:.1f}, {r['mean_ci_high']:.1f}]",
                          "frozen": controls.get("frozen", float("nan")),
                          "random": controls.get("random", float("nan")),
-                         "agent_kwargs": cell["agent_kwargs"], "env_kwargs": cell["env_kwargs"],
-                         "n_settings": sum(1 for k in settings if "." in str(k) and settings[k] != "")})
+                         "agent_kwargs": cell["agent_kwargs"], "env_kwargs": cell["env_kwargs"]})
     return pd.DataFrame(rows)
 
 

@@ -191,14 +191,6 @@ def check_resumable(out: Path, record: dict) -> None:
               "or choose another --out.")
 
 
-def recorded_commit(out: Path) -> str | None:
-    """The git commit of the folder's last sweep invocation (None: no sweep or not known)."""
-    from kac_gym.benchmarks.store import load_config
-
-    entry = load_config(out)["commands"].get("sweep") or {}
-    return (entry.get("git") or {}).get("commit")
-
-
 def check_commit(out: Path, stored: str | None, n_done: int, n_missing: int, allow: bool) -> None:
     """Refuse to add runs to a folder whose runs were recorded at another git commit.
 
@@ -303,7 +295,7 @@ def execute_sweep(config: SweepConfig, args, out: Path):
     import pandas as pd
 
     from kac_gym.benchmarks.execution import run_jobs, run_seed
-    from kac_gym.benchmarks.store import file_stamps, has_config_entry, record_config
+    from kac_gym.benchmarks.store import file_stamps, load_config, record_config
 
     cells: dict[str, Cell] = {}
     where: dict[str, str] = {}
@@ -326,8 +318,9 @@ def execute_sweep(config: SweepConfig, args, out: Path):
     runtime = {"workers": args.workers, "backend": args.backend, "address": args.address,
                "file": config.path}
     before = file_stamps(out)
-    recorded = recorded_commit(out)
-    resuming = has_config_entry(out, "sweep")
+    entry = load_config(out)["commands"].get("sweep")  # the folder's sweep so far (None: new)
+    resuming = entry is not None
+    recorded = (entry or {}).get("git", {}).get("commit")  # its commit, for check_commit
     if not resuming:  # a new sweep: config.json before any result
         record_config(out, "sweep", record, runtime)
     spec = output_spec(config.protocol)
