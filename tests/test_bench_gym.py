@@ -103,15 +103,28 @@ def test_gym_refuses_to_resume_runs_made_with_another_entry(tmp_path, capsys, mo
     assert 'env_entry_kac: null in the folder, {' in err and '"gamma": 0.95' in err
 
 
-def test_gym_refuses_multidimensional_actions_for_our_agents(tmp_path, capsys):
+def test_gym_runs_our_agents_on_a_vector_action(tmp_path, capsys):
+    """LunarLanderContinuous-v3 (2 actions): ours beside the controls; a matrix action is refused for them."""
+    import gymnasium as gym
+    import numpy as np
+
     from bench_helpers import usage_error
 
-    for env_id, module in (("Reacher-v5", "mujoco"), ("LunarLanderContinuous-v3", "Box2D")):
-        pytest.importorskip(module)
-        err = usage_error(capsys, *TINY[:1], "--env", env_id, "--algos", "kac,ppo", "--out", tmp_path / env_id,
-                          "--quiet")
-        assert f"--env '{env_id}': action_space must have shape (1,) (one continuous action), got (2,)" in err
-        assert "sac,ppo" in err
+    pytest.importorskip("Box2D")
+    run_cli("gym", "--env", "LunarLanderContinuous-v3", "--algos", "ac,random", "--runs", 1, "--budget", 200,
+            "--eval-every", 100, "--eval-episodes", 1, "--workers", 1, "--quiet", "--no-plots", "--out", tmp_path)
+    runs = read(tmp_path, "gym_runs.csv")
+    assert list(runs["algo"]) == ["ac", "random"] and (runs["trials"] == 2).all()
+
+    class MatrixAction(gym.Env):
+        observation_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+        action_space = gym.spaces.Box(-1.0, 1.0, (2, 2), np.float32)
+
+    gym.register("MatrixActionGymTest-v0", entry_point=MatrixAction)
+    err = usage_error(capsys, *TINY[:1], "--env", "MatrixActionGymTest-v0", "--algos", "kac,ppo",
+                      "--out", tmp_path / "m", "--quiet")
+    assert "--env 'MatrixActionGymTest-v0': action_space must have shape (D,), got (2, 2)" in err
+    assert "sac,ppo" in err
 
 
 def test_gym_on_inverted_pendulum_with_controls(tmp_path):

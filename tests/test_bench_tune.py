@@ -127,9 +127,14 @@ def test_tune_usage_errors(tmp_path, capsys, monkeypatch):
     gym.register("UnboundedTuneTest-v0", entry_point=Unbounded)
     assert "obs_range='warmup'" in usage_error(capsys, *TINY, "--trials", 1, "--env", "UnboundedTuneTest-v0",
                                                "--out", tmp_path / "x")
-    if importlib.util.find_spec("mujoco"):
-        assert "action_space must have shape (1,)" in usage_error(
-            capsys, *TINY, "--trials", 1, "--env", "HalfCheetah-v5", "--out", tmp_path / "x")
+
+    class MatrixAction(gym.Env):
+        observation_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+        action_space = gym.spaces.Box(-1.0, 1.0, (2, 2), np.float32)
+
+    gym.register("MatrixActionTuneTest-v0", entry_point=MatrixAction)
+    assert "action_space must be 1-D, got shape (2, 2)" in usage_error(
+        capsys, *TINY, "--trials", 1, "--env", "MatrixActionTuneTest-v0", "--out", tmp_path / "x")
     run_cli(*TINY, "--trials", 1, "--out", tmp_path / "s")
     assert "budget" in usage_error(capsys, *TINY, "--trials", 1, "--budget", 600, "--out", tmp_path / "s")
     real = importlib.util.find_spec

@@ -84,10 +84,16 @@ def test_bad_obs_range_arguments():
         KACAgent("Pendulum-v1", obs_range="warmup", obs_low=[-1, -1, -8])
 
 
-def test_multidimensional_action_refused_with_the_action_error():
-    with pytest.raises(ValueError, match=r"action_space must have shape \(1,\) \(one continuous action\), "
-                                         r"got \(2,\)"):
+def test_matrix_action_refused_with_the_action_error():
+    with pytest.raises(ValueError, match=r"action_space must be 1-D, got shape \(2, 2\)"):
+        KACAgent(Ramp(act_shape=(2, 2)))
+
+
+def test_vector_action_gets_the_same_range_rules():
+    with pytest.raises(ValueError, match=r"unbounded in dimension\(s\) \[0, 1, 2\]"):
         KACAgent(Ramp(act_shape=(2,)))
+    agent = KACAgent(Ramp(act_shape=(2,)), obs_range="warmup", seed=0)
+    assert agent.hyperparameters["obs_low"] == pytest.approx([-0.4, -8.8, 4.0])
 
 
 def _assert_no_warning(make):

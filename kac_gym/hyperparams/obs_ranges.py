@@ -43,8 +43,6 @@ import numpy as np
 WARMUP_STEPS = 10_000
 #: the warm-up range is widened by this fraction of its width on each side
 WARMUP_MARGIN = 0.1
-#: the action shape the agents take (one continuous action; a multi-dimensional actor would widen this)
-ACTION_SHAPE = (1,)
 #: the values of the agents' ``obs_range`` argument (None: rules 1, 3, 4 of the module docstring)
 OBS_RANGES = (None, "warmup")
 
@@ -131,7 +129,7 @@ def observation_ranges(env, preset: dict, given: dict, obs_range, seed, agent_na
     space = getattr(env, "observation_space", None)
     act = getattr(env, "action_space", None)
     if (not isinstance(space, gym.spaces.Box) or len(space.shape) != 1
-            or not isinstance(act, gym.spaces.Box) or act.shape != ACTION_SHAPE):
+            or not isinstance(act, gym.spaces.Box) or len(act.shape) != 1):
         return {}  # spaces the agent does not take: it refuses them with its own message
     if obs_range == "warmup":
         return dict(zip(("obs_low", "obs_high"), warmup_ranges(env, seed=seed)))

@@ -40,12 +40,14 @@ from kac_gym.agents.loops.step import (
     policy_packed,
     policy_step,
 )
+from kac_gym.agents.loops.vector_step import policy_vector_step, vector_step_functions
 from kac_gym.agents.api.callbacks import progress_bar, wrap_callback
 from kac_gym.agents.kernels.cmac import CMAC
 from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.api.env_checks import check_spaces_match, is_vec_env, unwrap_vec_env
 from kac_gym.agents.api.generic_preset import ADAPTATION_DEFAULTS, validate_adaptations
-from kac_gym.agents.limits import MAX_CELLS, MAX_OBS_DIM, MAX_PARTITIONS, MAX_TILINGS, check_int
+from kac_gym.agents.limits import (MAX_ACTION_DIM, MAX_CELLS, MAX_OBS_DIM, MAX_PARTITIONS, MAX_TILINGS,
+                                   check_actor_rows, check_int)
 from kac_gym.agents.api.logger import Logger, check_tensorboard_log, configure_sb3_logger
 from kac_gym.agents.api.params_doc import document_common_params
 from kac_gym.agents.api.persistence import load_agent, register_agent_class, save_agent, set_agent_parameters
@@ -149,8 +151,7 @@ class BaseAgent:
     def _setup(self, observation_space, action_space, hyper: dict, seed, verbose) -> None:
         obs_space = check_box("observation_space", observation_space)
         act_space = check_box("action_space", action_space)
-        if act_space.shape != (1,):
-            raise ValueError(f"action_space must have shape (1,) (one continuous action), got {act_space.shape}")
+        check_int("action dimensions", act_space.shape[0], maximum=MAX_ACTION_DIM)
         if not (np.all(np.isfinite(act_space.low)) and np.all(np.isfinite(act_space.high))):
             raise ValueError("action_space must be bounded (finite low and high)")
         n = check_int("observation dimensions", obs_space.shape[0], maximum=MAX_OBS_DIM)
@@ -178,11 +179,16 @@ class BaseAgent:
                                N=N_a, hashing=h["hashing"], tilings=h["tilings"])
         self.critic_cmac = CMAC(h["obs_low"], h["obs_high"], M=h["n_partitions"], C=h["n_tilings"],
                                 N=N_c, hashing=h["hashing"], tilings=h["tilings"])
+        #: D, the action dimensions: D = 1 keeps the scalar actor (w of shape (N_a,)), D > 1 one row per dimension
+        self.action_dim = int(act_space.shape[0])
+        check_actor_rows(self.action_dim, self.actor_cmac.num_cells)
         self._init_parameters()
         self._idx_a = np.empty(h["n_tilings"], dtype=np.int64)
         self._idx_c = np.empty(h["n_tilings"], dtype=np.int64)
-        self._act_center = ((act_space.high.astype(np.float64) + act_space.low) / 2.0)[0]
-        self._act_half = ((act_space.high.astype(np.float64) - act_space.low) / 2.0)[0]
+        self._act_center = (act_space.high.astype(np.float64) + act_space.low) / 2.0
+        self._act_half = (act_space.high.astype(np.float64) - act_space.low) / 2.0
+        if self.action_dim == 1:  # scalars: the one-dimensional path's float arithmetic
+            self._act_center, self._act_half = self._act_center[0], self._act_half[0]
         self.seed = seed
         self.set_random_seed(seed)
         self.num_timesteps = 0
@@ -199,7 +205,9 @@ class BaseAgent:
 
     def _init_parameters(self) -> None:
         """Zero actor and critic weights (Table I); critic state set by subclasses."""
-        self.w = np.zeros(self.actor_cmac.num_cells)  # actor weights
+        # actor weights: (N_a,) for one action dimension, (D, N_a) for D (kac_gym.agents.loops.vector_step)
+        self.w = np.zeros(self.actor_cmac.num_cells if self.action_dim == 1
+                          else (self.action_dim, self.actor_cmac.num_cells))
         self.v = np.zeros(self.critic_cmac.num_cells)  # critic weights
         self.P = np.zeros((1, 1))  # covariance / inverse correlation (CriticKind.full_covariance)
         self.p_diag = np.zeros(1)  # diag(P) (CriticKind.diagonal_covariance)
@@ -272,24 +280,40 @@ class BaseAgent:
         a, c = self.actor_cmac, self.critic_cmac
         return (a.low, a.high, a.offsets, a.M, a.N, a.mode, c.low, c.high, c.offsets, c.M, c.N, c.mode)
 
-    def _policy(self, obs64: np.ndarray, noise: float):
+    def _policy(self, obs64: np.ndarray, noise):
+        """``(a, a', sigma)`` in state ``obs64``; a, a' floats (one action dimension) or arrays of length D."""
         h = self.hyperparameters
         bound = 1.0 / h["action_scale"]
-        return policy_step(obs64, self.w, self.v, *self._cmac_args(), self._idx_a, self._idx_c,
-                           h["k1"], h["k2"], h["sigma_reading"] == "variance", h["clip_aware"], -bound, bound,
-                           noise)
+        args = (obs64, self.w, self.v, *self._cmac_args(), self._idx_a, self._idx_c,
+                h["k1"], h["k2"], h["sigma_reading"] == "variance", h["clip_aware"], -bound, bound, noise)
+        if self.action_dim == 1:
+            return policy_step(*args)
+        out = np.empty((2, self.action_dim))
+        sigma = policy_vector_step(*args, out)
+        return out[0], out[1], sigma
 
     def _env_action(self, a_noisy: float) -> np.ndarray:
         """a' -> the env's action: clip(action_scale a', -1, 1) mapped affinely onto the Box."""
         u = min(1.0, max(-1.0, a_noisy * self.hyperparameters["action_scale"]))
         return np.array([self._act_center + u * self._act_half], dtype=np.float32)
 
+    def _env_action_vector(self, a_noisy: np.ndarray) -> np.ndarray:
+        """:meth:`_env_action` per dimension (D > 1); a NaN gives the low bound, as ``min`` / ``max`` there."""
+        u = a_noisy * self.hyperparameters["action_scale"]
+        u = np.where(u > -1.0, u, -1.0)
+        u = np.where(u < 1.0, u, 1.0)
+        return (self._act_center + u * self._act_half).astype(np.float32)
+
+    def _noise_size(self):
+        """The size argument of the Generator's draws of eq. (11)'s noise: None (a float) or D."""
+        return None if self.action_dim == 1 else self.action_dim
+
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = False):
         """SB3's ``predict``: the action(s) for one observation or a batch.
 
-        Returns ``(action, state)``: an action of shape (1,) for an
-        observation of the observation space's shape, (n, 1) for a batch of
-        shape (n, obs_dim); float32, within the action space. Deterministic
+        Returns ``(action, state)``: an action of the action space's shape
+        (D,) for an observation of the observation space's shape, (n, D) for
+        a batch of shape (n, obs_dim); float32, within the action space. Deterministic
         actions are the actor's mean (eq. 10); otherwise eq. (11)'s noise is
         added, drawn from the agent's Generator.
         """
@@ -308,11 +332,13 @@ class BaseAgent:
                 f"please use {shape} or (n_env, {', '.join(map(str, shape))}) for the observation shape.")
         if not np.all(np.isfinite(batch)):
             raise ValueError(f"observation must be finite, got {observation!r}")
-        actions = np.empty((batch.shape[0], 1), dtype=np.float32)
+        actions = np.empty((batch.shape[0], self.action_dim), dtype=np.float32)
+        size = self._noise_size()
+        env_action = self._env_action if size is None else self._env_action_vector
         for i, row in enumerate(np.ascontiguousarray(batch)):
-            noise = 0.0 if deterministic else self.rng.standard_normal()
+            noise = (0.0 if size is None else np.zeros(size)) if deterministic else self.rng.standard_normal(size)
             a_mean, a_noisy, _ = self._policy(row, noise)
-            actions[i] = self._env_action(a_mean if deterministic else a_noisy)
+            actions[i] = env_action(a_mean if deterministic else a_noisy)
         return (actions if obs.ndim == 2 else actions[0]), state
 
     def value(self, observation) -> float:
@@ -381,7 +407,15 @@ class BaseAgent:
             cb.on_rollout_start()
         packed = self._packed_args()
         obs_shape = self.observation_space.shape  # checked at every step (observation_checks)
-        learn_step = learn_step_kernel(self.critic_kind)
+        # the step body of one action (kac_gym.agents.loops.step) or of D (kac_gym.agents.loops.vector_step)
+        size = self._noise_size()
+        if size is None:
+            act, policy, learn_step = act_packed, policy_packed, learn_step_kernel(self.critic_kind)
+            env_action = self._env_action
+        else:
+            act, policy, learn_step = vector_step_functions(self.critic_kind, size)
+            env_action = self._env_action_vector
+        draw = self.rng.standard_normal
         P, p_diag, trace, support = self._critic_arrays()
         cached = False  # the cells of obs are already in packed[0] (obs is the last s')
         obs = self._reset_env() if self._last_obs is None else self._last_obs
@@ -392,12 +426,11 @@ class BaseAgent:
             while self.num_timesteps < target:
                 # the cells of a cached obs come from the last step's (checked) new_obs
                 if cached:
-                    a_mean, a_noisy, sigma = act_packed(self.w, self.v, packed[0], packed[5],
-                                                        self.rng.standard_normal())
+                    a_mean, a_noisy, sigma = act(self.w, self.v, packed[0], packed[5], draw(size))
                 else:
-                    a_mean, a_noisy, sigma = policy_packed(checked_observation(obs, obs_shape), self.w, self.v, *packed,
-                                                           self.rng.standard_normal())
-                action = self._env_action(a_noisy)
+                    a_mean, a_noisy, sigma = policy(checked_observation(obs, obs_shape), self.w, self.v, *packed,
+                                                    draw(size))
+                action = env_action(a_noisy)
                 new_obs, reward, terminated, truncated, info = env.step(action)
                 self.num_timesteps += 1
                 reward, terminated = checked_reward(reward, self.num_timesteps), bool(terminated)
@@ -586,7 +619,8 @@ class BaseAgent:
     def get_parameters(self) -> dict[str, np.ndarray]:
         """Copies of the learned parameters, SB3's ``get_parameters`` as a flat dict of arrays.
 
-        ``"w"``: actor weights; ``"v"``: critic weights; ``"P"``: the
+        ``"w"``: actor weights (shape ``(N_a,)``, or ``(D, N_a)`` for a
+        D-dimensional action); ``"v"``: critic weights; ``"P"``: the
         critic's covariance (KAC ``covariance="full"``, Fast-AHC; else a
         1 x 1 placeholder); ``"p_diag"``: diag(P) (KAC ``covariance="diagonal"``;
         else a placeholder); ``"trace"``: the eligibility trace (Fast-AHC,

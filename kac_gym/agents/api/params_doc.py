@@ -47,8 +47,9 @@ COMMON_PARAMS = """\
 #: the ``env`` argument, the first of every agent
 ENV_PARAM = """\
 :param env: the env to learn on: a Gymnasium env, an env id (made with ``gymnasium.make``) or an
-    SB3 ``DummyVecEnv`` of one env; a 1-D Box observation space and a Box action space of
-    shape (1,). SB3's form with the policy first, ``("CMACPolicy", env)``, is accepted too
+    SB3 ``DummyVecEnv`` of one env; a 1-D Box observation space and a bounded Box action space
+    of shape (D,), D <= 64 (D > 1: one actor weight row per dimension,
+    :mod:`kac_gym.agents.loops.vector_step`). SB3's form with the policy first, ``("CMACPolicy", env)``, is accepted too
     (the one policy; :mod:`kac_gym.agents.api.sb3_signature`)"""
 
 

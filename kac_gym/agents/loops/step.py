@@ -106,14 +106,28 @@ def learn_step(kind, next_obs, reward, terminal, v, P, p_diag, trace, support, s
 
     Returns the (unscaled) TD error delta.
     """
-    M, N_a, N_c, mode, addr_const_a, addr_const_c = tiles
     gamma, lam, critic_lr, q, alpha, td_rate, clip_aware, a_low, a_high = hyper
-    cmac_active_cells_pair(next_obs, low, high, offsets, M, N_a, N_c, mode, addr_const_a, addr_const_c, idx_a_next, idx_next)
-    delta = critic_update(kind, v, P, p_diag, trace, support, idx_c, idx_next, reward, gamma, lam, critic_lr,
-                          q, terminal, work)
+    delta = critic_step(kind, next_obs, reward, terminal, v, P, p_diag, trace, support, work, idx_c, idx_a_next,
+                        idx_next, low, high, offsets, tiles, hyper)
     actor_update(w, idx_a, scaled_td_error(delta, stats, td_rate), a_noisy, a_mean, sigma, alpha,
                  clip_aware, a_low, a_high)
     return delta
+
+
+@kernel(dispatch=True)
+def critic_step(kind, next_obs, reward, terminal, v, P, p_diag, trace, support, work, idx_c, idx_a_next, idx_next,
+                low, high, offsets, tiles, hyper):
+    """Steps 1 and 2 of :func:`learn_step` (the cells of s', the critic update); returns delta.
+
+    Shared by :func:`learn_step` (one action) and
+    :func:`~kac_gym.agents.loops.vector_step.learn_step_vector` (a vector
+    action): only the actor update differs.
+    """
+    M, N_a, N_c, mode, addr_const_a, addr_const_c = tiles
+    gamma, lam, critic_lr, q = hyper[0], hyper[1], hyper[2], hyper[3]
+    cmac_active_cells_pair(next_obs, low, high, offsets, M, N_a, N_c, mode, addr_const_a, addr_const_c, idx_a_next, idx_next)
+    return critic_update(kind, v, P, p_diag, trace, support, idx_c, idx_next, reward, gamma, lam, critic_lr,
+                         q, terminal, work)
 
 
 @kernel

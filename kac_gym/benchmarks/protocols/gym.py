@@ -42,7 +42,6 @@ import numpy as np
 from kac_gym.benchmarks.checks import UsageError, float_option
 from kac_gym.benchmarks.execution import Job, RunResult, TableRun
 from kac_gym.benchmarks.store import OutputSpec
-from kac_gym.hyperparams.obs_ranges import ACTION_SHAPE
 
 DEFAULT_ALGOS = "kac,fast-ahc,ac,sac,ppo"
 
@@ -264,11 +263,11 @@ def env_factory(args, env_args: dict):
 
 
 def _check_env(env_id: str, env_args: dict, ours: list[str] | None = None):
-    """The env exists and has a Box observation and a Box action; one action dimension for ``ours``.
+    """The env exists and has a Box observation and a Box action; a vector action for ``ours``.
 
-    ``ours``: the kac_gym agents and controls asked for; their actor has one
-    action dimension, so a multi-dimensional action (``Reacher-v5``,
-    ``LunarLanderContinuous-v3``) is refused for them, with the agents' error.
+    ``ours``: the kac_gym agents and controls asked for; their actor takes a
+    Box action of shape (D,) (one weight row per dimension), so a matrix
+    action is refused for them.
     """
     import gymnasium as gym
 
@@ -285,11 +284,10 @@ def _check_env(env_id: str, env_args: dict, ours: list[str] | None = None):
         if not isinstance(env.observation_space, gym.spaces.Box):
             raise UsageError(f"--env {env_id!r} has a {type(env.observation_space).__name__} "
                              "observation space; kac-bench gym needs a Box observation")
-        if ours and env.action_space.shape != ACTION_SHAPE:
-            raise UsageError(f"--env {env_id!r}: action_space must have shape (1,) (one continuous "
-                             f"action), got {env.action_space.shape}: the kac_gym agents "
-                             f"({', '.join(ours)}) have a one-dimensional actor; run SB3 "
-                             f"algorithms only on this env (e.g. --algos sac,ppo)")
+        if ours and len(env.action_space.shape) != 1:
+            raise UsageError(f"--env {env_id!r}: action_space must have shape (D,), got "
+                             f"{env.action_space.shape}: the kac_gym agents ({', '.join(ours)}) take a vector "
+                             f"action; run SB3 algorithms only on this env (e.g. --algos sac,ppo)")
     finally:
         env.close()
 
