@@ -126,19 +126,36 @@ def run_seed(base_seed: int, run_index: int) -> int:
 def kwargs_for(algo: str, agent_args: dict) -> dict:
     """Keyword arguments of ``algo``: the common ones (``"*"``), then its own.
 
-    The no-learning controls take the common ones they accept and ignore the
-    rest, as in sweeps: ``random`` none, ``frozen`` all but the ones it fixes
+    The no-learning controls take the common ones they accept
+    (:func:`accepted_agent_keys`) and ignore the rest, the rule sweeps apply
+    too: ``random`` none, ``frozen`` KAC's but the ones it fixes
     (``FrozenAgent.fixed_hyperparameters``); arguments given for the control
     itself (``random:KEY=...``) are passed as they are.
     """
-    common = dict(agent_args.get("*", {}))
-    if algo == "random":
-        common = {}
-    elif algo == "frozen":
-        from kac_gym.agents import FrozenAgent
+    from kac_gym.agents import CONTROLS
 
-        common = {k: v for k, v in common.items() if k not in FrozenAgent.fixed_hyperparameters}
+    common = dict(agent_args.get("*", {}))
+    if algo in CONTROLS:
+        accepted = accepted_agent_keys(algo)
+        common = {k: v for k, v in common.items() if k in accepted}
     return {**common, **agent_args.get(algo, {})}
+
+
+def accepted_agent_keys(algo: str) -> set[str]:
+    """Keyword arguments the agent class of ``algo`` accepts (no env / seed / verbose)."""
+    import inspect
+
+    from kac_gym.agents import ALGOS, CONTROLS
+    from kac_gym.agents.api.base_agent import BaseAgent
+    from kac_gym.agents.api.generic_preset import ADAPTATION_DEFAULTS
+
+    cls = ALGOS.get(algo) or CONTROLS[algo]
+    if not issubclass(cls, BaseAgent):  # the random control takes no hyperparameters
+        return set()
+    base = set(inspect.signature(BaseAgent.__init__).parameters)
+    base -= {"self", "env", "seed", "verbose", "own"}
+    base |= set(ADAPTATION_DEFAULTS)  # taken by every agent (keyword arguments beyond the paper)
+    return (base | set(cls._own_hyperparameters)) - set(getattr(cls, "fixed_hyperparameters", ()))
 
 
 def build_jobs(algos: list[str], runs: int, base_seed: int, agent_args: dict,

@@ -70,6 +70,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from kac_gym.benchmarks.checks import UsageError
+from kac_gym.benchmarks.execution import accepted_agent_keys
 
 PROTOCOLS = {
     "cartpole": {"runs": 100, "max_trials": 2000, "success_steps": 12000},
@@ -163,7 +164,7 @@ class SweepConfig:
             else:
                 pinned.discard(target)
         if algo in _control_names():  # a control ignores the agent settings it does not take
-            accepted = _accepted_agent_keys(algo)
+            accepted = accepted_agent_keys(algo)
             agent = {k: v for k, v in agent.items() if k in accepted}
             pinned = {k for k in pinned if not k.startswith("agent.") or k[len("agent."):] in accepted}
         return Cell(algo, agent, env, reset, frozenset(pinned))
@@ -193,21 +194,6 @@ def _flatten(table: dict, where: str) -> dict:
     return flat
 
 
-def _accepted_agent_keys(algo: str) -> set[str]:
-    """Keyword arguments the agent class of ``algo`` accepts (no env / seed / verbose)."""
-    from kac_gym.agents import ALGOS, CONTROLS
-    from kac_gym.agents.api.base_agent import BaseAgent
-    from kac_gym.agents.api.generic_preset import ADAPTATION_DEFAULTS
-
-    cls = ALGOS.get(algo) or CONTROLS[algo]
-    if not issubclass(cls, BaseAgent):  # the random control takes no hyperparameters
-        return set()
-    base = set(inspect.signature(BaseAgent.__init__).parameters)
-    base -= {"self", "env", "seed", "verbose", "own"}
-    base |= set(ADAPTATION_DEFAULTS)  # taken by every agent (keyword arguments beyond the paper)
-    return (base | set(cls._own_hyperparameters)) - set(getattr(cls, "fixed_hyperparameters", ()))
-
-
 def _control_names() -> set[str]:
     from kac_gym.agents import CONTROLS
 
@@ -225,7 +211,7 @@ def _check_setting(key: str, where: str, protocol: str, algos: list[str], all_al
     """``key`` names something that exists."""
     space, _, name = key.partition(".")
     if space == "agent":  # the controls take the agent settings they accept and ignore the rest
-        refusing = [a for a in algos if name not in _accepted_agent_keys(a)]
+        refusing = [a for a in algos if name not in accepted_agent_keys(a)]
         if len(refusing) < len(algos):  # the controls ignore what they do not take
             refusing = [a for a in refusing if a not in _control_names()]
         if refusing:
@@ -237,9 +223,9 @@ def _check_setting(key: str, where: str, protocol: str, algos: list[str], all_al
     elif space in all_algos:
         if space not in algos:
             raise UsageError(f"{where}: {key!r} names algorithm {space!r}, which is not in algos")
-        if name not in _accepted_agent_keys(space):
+        if name not in accepted_agent_keys(space):
             raise UsageError(f"{where}: unknown argument {name!r} of {space} in {key!r}; "
-                             f"accepted: {', '.join(sorted(_accepted_agent_keys(space)))}")
+                             f"accepted: {', '.join(sorted(accepted_agent_keys(space)))}")
     elif space == "env":
         known = _accepted_env_keys(protocol)
         if name not in known:
