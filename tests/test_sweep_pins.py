@@ -142,3 +142,7 @@ def test_table_commands_give_the_controls_only_the_common_args_they_take():
     assert kwargs_for("random", args) == {}
     assert kwargs_for("frozen", args) == {"preset": "paper"}  # frozen fixes lam
     assert kwargs_for("kac", args) == {"preset": "paper", "lam": 0.9, "beta": 1.0}
+    # AC's critic_lr is not an argument of KAC (nor of the frozen control built on it): dropped, as in sweeps
+    args = {"*": {"critic_lr": 0.1, "gamma": 0.9}}
+    assert kwargs_for("frozen", args) == {"gamma": 0.9}
+    assert kwargs_for("ac", args) == {"critic_lr": 0.1, "gamma": 0.9}
