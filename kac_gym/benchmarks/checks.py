@@ -36,6 +36,7 @@ OPTION_CAPS = {
     "sb3_steps": MAX_TIMESTEPS, "numpy_steps": MAX_TIMESTEPS, "repeat": 1000,
     "eval_every": MAX_TIMESTEPS, "eval_episodes": 10_000, "off_policy_runs": 10**6,
     "steps": 100_000,  # energy: 0.2 s steps of one unforced trial (5.6 h simulated)
+    "at_steps": MAX_TIMESTEPS, "resamples": 1_000_000,  # aggregate
 }
 #: the closed range of each float option (finite; NaN and infinities are refused)
 FLOAT_RANGES = {

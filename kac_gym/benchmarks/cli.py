@@ -145,6 +145,15 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         add_play_arguments(p)
     p.set_defaults(handler=_lazy("kac_gym.benchmarks.play", "play_command"), parser=p)
 
+    p = sub.add_parser("aggregate", help="scores of several gym folders over their tasks: IQM with "
+                                         "stratified bootstrap CIs, performance profiles")
+    if command in (None, "aggregate"):
+        from kac_gym.benchmarks.aggregate_command import add_arguments as add_aggregate_arguments
+
+        add_aggregate_arguments(p)
+    p.set_defaults(handler=_lazy("kac_gym.benchmarks.aggregate_command", "aggregate_command"),
+                   parser=p)
+
     p = sub.add_parser("plot", help="regenerate the plots of an output folder from its CSVs")
     p.add_argument("dir", help="output folder of a previous command")
     p.add_argument("--quiet", action="store_true", help="log lines only")
