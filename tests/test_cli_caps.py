@@ -13,7 +13,7 @@ from kac_gym.benchmarks.checks import FLOAT_RANGES, OPTION_CAPS
 from kac_gym.benchmarks.cli import build_parser
 
 ROOT = Path(__file__).resolve().parent.parent
-COMMANDS = [*protocols.TABLES, "throughput", "sweep", "energy", "plot"]
+COMMANDS = [*protocols.TABLES, "throughput", "sweep", "energy", "plot", "aggregate"]
 
 
 def _numeric_options():

@@ -35,8 +35,22 @@ rliable (Agarwal et al., "Deep RL at the Edge of the Statistical Precipice",
 NeurIPS 2021) computes exactly these statistics, but cannot be imported next
 to this package's pandas. Checked on 2026-12-17 in a throwaway venv
 (``python3 -m venv /tmp/rl``; Python 3.11.7, pandas 3.1.2, numpy 2.4.6):
-RLIABLE_CHECK_RESULT
-So the stratified bootstrap is written here with NumPy (``scipy.stats.bootstrap``
+
+- ``pip install rliable==1.2.0 pandas==3.1.2`` resolves ``arch`` 7.2.0, and
+  ``import rliable.library`` fails inside arch:
+  ``TypeError: deprecate_kwarg() missing 1 required positional argument:
+  'new_arg_name'`` (``arch/univariate/base.py``: ``@deprecate_kwarg("type",
+  "plot_type")``; pandas 3 changed that private decorator). arch 7.0.0 fails
+  the same way; rliable 1.2.0 requires ``arch>=5.3.1,<8.0``.
+- arch 8.0.0 and 9.0.0 import with pandas 3.1.2, but are outside rliable's
+  range (``pip install rliable==1.2.0 arch==8.0.0``: ``ResolutionImpossible``);
+  forced in, ``rliable.library.get_interval_estimates`` then fails with
+  ``TypeError: Only NumPy arrays and pandas DataFrames and Series are
+  supported in keyword arguments. Input `random_state` has type <class
+  'NoneType'>`` (arch 8's bootstrap API changed).
+
+No simple working pin exists, so rliable is not a dependency, and the
+stratified bootstrap is written here with NumPy (``scipy.stats.bootstrap``
 resamples all values together: it has no strata).
 """
 

@@ -51,15 +51,15 @@ def add_arguments(p) -> None:
 
 
 def check_arguments(args) -> Path:
-    """The options are usable, else ``UsageError``; returns --out, created and locked."""
+    """The options are usable, else ``UsageError``; returns --out (not yet created)."""
     from kac_gym.benchmarks.checks import UsageError, check_seed, require_positive
 
-    if not args.folders:
-        raise UsageError("give at least one gym folder (e.g. benchmarks/results/gym_pendulum)")
     check_seed(args.seed)
     require_positive(resamples=args.resamples)
     if args.at_steps is not None:
         require_positive(at_steps=args.at_steps)
+    if not args.folders:
+        raise UsageError("give at least one gym folder (e.g. benchmarks/results/gym_pendulum)")
     out = Path(args.out)
     for folder in args.folders:
         if Path(folder).exists() and out.exists() and out.resolve() == Path(folder).resolve():
