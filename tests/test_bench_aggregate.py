@@ -174,6 +174,14 @@ def test_command_writes_every_file(tmp_path, suite, capsys):
                                     "tasks"]
 
 
+def test_command_writes_the_plots(tmp_path, suite):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "out"
+    assert run_cli("aggregate", *suite, "--out", out, "--resamples", 50, "--quiet") == 0
+    for name in ("aggregate_iqm", "aggregate_profile"):
+        assert (out / f"{name}.png").stat().st_size > 0 and (out / f"{name}.svg").exists()
+
+
 # ----------------------------------------------------------------------------- usage errors
 
 def _one_line_error(err: str, text: str) -> None:

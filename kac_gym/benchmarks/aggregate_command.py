@@ -140,9 +140,10 @@ def plot_aggregate(out: Path, result: agg.Aggregate) -> list[Path]:
 
     fig, ax = plt.subplots(figsize=(7, 4))
     for algo, group in result.profile.groupby("algo", sort=False):
-        line, = ax.plot(group["tau"], group["fraction"], label=algo)
+        # a step function of tau, evaluated on the grid: held until the next grid point
+        line, = ax.plot(group["tau"], group["fraction"], label=algo, drawstyle="steps-post")
         ax.fill_between(group["tau"], group["ci_low"], group["ci_high"], color=line.get_color(),
-                        alpha=0.2)
+                        alpha=0.2, step="post")
     ax.set_xlabel("normalised score tau")
     ax.set_ylabel("fraction of runs with score > tau")
     ax.set_ylim(-0.02, 1.02)
