@@ -96,8 +96,10 @@ def test_ci_is_deterministic_for_a_seed_and_changes_with_it(suite):
     again = agg.aggregate(suite, seed=0, resamples=300).scores
     other = agg.aggregate(suite, seed=1, resamples=300).scores
     pd.testing.assert_frame_equal(one, again)
-    kac = lambda s: tuple(s.set_index("algo").loc["kac", ["iqm_ci_low", "iqm_ci_high"]])  # noqa: E731
-    assert kac(one) != kac(other)
+    def kac_ci(scores):
+        return tuple(scores.set_index("algo").loc["kac", ["iqm_ci_low", "iqm_ci_high"]])
+
+    assert kac_ci(one) != kac_ci(other)
 
 
 def test_a_task_of_identical_scores_gives_a_point_ci(tmp_path):

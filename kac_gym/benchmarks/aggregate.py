@@ -102,7 +102,8 @@ def _read_csv(path: Path, columns) -> pd.DataFrame:
     try:
         frame = pd.read_csv(path)
     except (ValueError, UnicodeDecodeError) as exc:  # ParserError, EmptyDataError
-        raise AggregateError(f"{path} is not a kac-bench CSV ({' '.join(str(exc).split())})") from exc
+        reason = " ".join(str(exc).split())  # one line
+        raise AggregateError(f"{path} is not a kac-bench CSV ({reason})") from exc
     missing = [c for c in columns if c not in frame.columns]
     if missing:
         raise AggregateError(f"{path} lacks the column(s) {', '.join(missing)}; "
@@ -182,9 +183,10 @@ def run_scores(runs: pd.DataFrame, trials: pd.DataFrame,
 
     Without ``at_steps`` the score is ``final_return``. With ``at_steps = N``
     it is ``return_mean`` of the run's last evaluation with ``env_steps <= N``;
-    an (env, algo) whose budget is below N is left out (one line per
-    exclusion in the list returned: env, algo, budget, folder, note). ``AggregateError`` if N is before a
-    run's first evaluation, or leaves no algorithm on a task.
+    an (env, algo) whose budget is below N is left out (one dict per
+    exclusion in the list returned: env, algo, budget, folder, note).
+    ``AggregateError`` if N is before a run's first evaluation, or leaves no
+    algorithm on a task.
     """
     keys = ["env", "algo", "run", "folder", "budget"]
     if at_steps is None:
