@@ -14,8 +14,9 @@ RUNS_HEADER = ("algo,run,seed,success,trials,env_steps,final_return,best_return,
                "train_wall_to_target_s,train_wall_s,wall_s,steps_per_s")
 
 
-def write_gym_folder(path, env, budget, scores, eval_every=None, curves=None):
-    """A gym folder: ``scores`` {algo: [final_return per run]}; ``curves`` {algo: [[return per eval]]}.
+def write_gym_folder(path, env, budget, scores, eval_every=None, curves=None, train_s=None):
+    """A gym folder: ``scores`` {algo: [final_return per run]}; ``curves`` {algo: [[return per eval]]};
+    ``train_s`` {algo: training seconds of every run} (default 1.0; evaluation k at k * 0.1 s).
 
     Without a curve, each run's evaluations all return its final score.
     """
@@ -29,7 +30,8 @@ def write_gym_folder(path, env, budget, scores, eval_every=None, curves=None):
     runs, trials = [RUNS_HEADER], ["algo,run,eval,env_steps,return_mean,return_std,train_wall_s"]
     for algo, values in scores.items():
         for run, final in enumerate(values):
-            runs.append(f"{algo},{run},{run},False,1,{budget},{final},{final},,,1.0,1.0,1.0")
+            seconds = (train_s or {}).get(algo, 1.0)
+            runs.append(f"{algo},{run},{run},False,1,{budget},{final},{final},,,{seconds},1.0,1.0")
             n_evals = budget // eval_every
             curve = (curves or {}).get(algo, [[final] * n_evals] * len(values))[run]
             for k, value in enumerate(curve, start=1):
@@ -242,3 +244,17 @@ def test_bad_resamples_and_out(tmp_path, capsys, suite):
                                 "--resamples", "0"), "--resamples must be >= 1")
     _one_line_error(usage_error(capsys, "aggregate", *suite, "--out", suite[0]),
                     "is one of the input folders")
+
+
+def test_time_ratios_of_the_sb3_algorithms_to_the_best_of_ours(tmp_path):
+    folder = write_gym_folder(tmp_path / "t", "TaskT-v0", 100, {
+        "random": [0, 0], "ac": [50, 50], "kac": [10, 10], "ppo": [60, 60], "sac": [70, 70]},
+        train_s={"ac": 2.0, "kac": 1.0, "ppo": 30.0, "sac": 100.0})
+    row = agg.aggregate([folder], resamples=50).criteria.iloc[0]
+    assert row["best_ours"] == "ac"
+    assert row["ppo_time_ratio"] == pytest.approx(15.0) and row["sac_time_ratio"] == pytest.approx(50.0)
+    tasks = agg.aggregate([folder], resamples=50).tasks.set_index("algo")
+    assert tasks.loc["sac", "train_s_mean"] == pytest.approx(100.0)
+    # at --at-steps: the seconds of the evaluation used (evaluation k at k * 0.1 s in these folders)
+    at = agg.aggregate([folder], at_steps=100, resamples=50).tasks.set_index("algo")
+    assert at.loc["ppo", "train_s_mean"] == pytest.approx(0.1)

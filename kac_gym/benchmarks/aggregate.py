@@ -33,7 +33,7 @@ Why not rliable
 
 rliable (Agarwal et al., "Deep RL at the Edge of the Statistical Precipice",
 NeurIPS 2021) computes exactly these statistics, but cannot be imported next
-to this package's pandas. Checked on 2026-12-17 in a throwaway venv
+to this package's pandas. Checked in a throwaway venv
 (``python3 -m venv /tmp/rl``; Python 3.11.7, pandas 3.1.2, numpy 2.4.6):
 
 - ``pip install rliable==1.2.0 pandas==3.1.2`` resolves ``arch`` 7.2.0, and
@@ -68,6 +68,8 @@ RANDOM = "random"
 #: this package's three agents (the criteria compare KAC with the best of them)
 OURS = ("kac", "fast-ahc", "ac")
 PPO = "ppo"
+#: the SB3 algorithms kac-bench runs (their time ratios to the best of ours)
+SB3_ALGOS = ("ppo", "sac", "td3", "ddpg", "a2c")
 RESAMPLES = 2000
 SEED = 0
 LEVEL = 0.95
@@ -190,7 +192,7 @@ def run_scores(runs: pd.DataFrame, trials: pd.DataFrame,
     """
     keys = ["env", "algo", "run", "folder", "budget"]
     if at_steps is None:
-        return runs[keys].assign(score=runs["final_return"].astype(float)), []
+        return runs[keys].assign(score=runs["final_return"].astype(float), train_s=_train_s(runs)), []
     excluded = []
     kept = runs[runs["budget"] >= at_steps]
     for (env, algo), group in runs[runs["budget"] < at_steps].groupby(["env", "algo"], sort=False):
@@ -204,8 +206,9 @@ def run_scores(runs: pd.DataFrame, trials: pd.DataFrame,
                                  f"{at_steps} env steps (the largest is "
                                  f"{int(runs.loc[runs['env'] == env, 'budget'].max())})")
     before = trials[trials["env_steps"] <= at_steps]
-    last = (before.sort_values("env_steps").groupby(["env", "algo", "run"], sort=False).tail(1)
-            [["env", "algo", "run", "return_mean", "env_steps"]])
+    last = (before.assign(train_s=_train_s(before)).sort_values("env_steps")
+            .groupby(["env", "algo", "run"], sort=False).tail(1)
+            [["env", "algo", "run", "return_mean", "env_steps", "train_s"]])
     merged = kept[keys].merge(last, on=["env", "algo", "run"], how="left")
     missing = merged[merged["return_mean"].isna()]
     if len(missing):
@@ -216,7 +219,14 @@ def run_scores(runs: pd.DataFrame, trials: pd.DataFrame,
         raise AggregateError(f"--at-steps {at_steps}: {row['env']} {row['algo']} run "
                              f"{row['run']} has no evaluation at or before env step {at_steps} "
                              f"({where}, in {row['folder']}/gym_trials.csv)")
-    return merged[keys].assign(score=merged["return_mean"].astype(float)), excluded
+    return merged[keys].assign(score=merged["return_mean"].astype(float), train_s=merged["train_s"]), excluded
+
+
+def _train_s(frame: pd.DataFrame) -> pd.Series:
+    """The training wall-clock seconds of each row (``train_wall_s``; NaN where a CSV has no such column)."""
+    if "train_wall_s" not in frame.columns:
+        return pd.Series(np.nan, index=frame.index)
+    return pd.to_numeric(frame["train_wall_s"], errors="coerce")
 
 
 # ----------------------------------------------------------------------------- 3. normalise
@@ -326,6 +336,7 @@ def task_table(normed: pd.DataFrame, bounds: pd.DataFrame, excluded: list[dict])
                      "score_mean": float(group["score"].mean()),
                      "norm_mean": float(group["norm"].mean()),
                      "norm_iqm": float(iqm_rows(group["norm"].to_numpy(float))),
+                     "train_s_mean": float(group["train_s"].mean()),
                      "random": bounds.loc[env, "random"], "best": bounds.loc[env, "best"],
                      "budget": int(group["budget"].iloc[0]), "folder": group["folder"].iloc[0],
                      "note": ""})
@@ -370,8 +381,10 @@ def criteria_table(tasks: pd.DataFrame, at_steps: int | None = None) -> pd.DataF
     ``kac_within_10pct``: ``kac_norm_mean >= best_ours_norm_mean - 0.1``
     (normalised means). ``ours_ge_ppo``: the best of ours' mean raw score
     >= PPO's; ``equal_steps`` says whether the two were compared at equal env
-    steps (``--at-steps``, or equal budgets). Empty (NaN) where an algorithm
-    is missing.
+    steps (``--at-steps``, or equal budgets). ``<sb3>_time_ratio`` for each
+    SB3 algorithm on the task (``ppo``, ``sac``, ...): its mean training
+    seconds over the best of ours' (to the scores compared; > 1: ours
+    trained faster). Empty (NaN) where an algorithm is missing.
     """
     rows = []
     for env, group in tasks[tasks["runs"] > 0].groupby("env", sort=False):
@@ -388,6 +401,8 @@ def criteria_table(tasks: pd.DataFrame, at_steps: int | None = None) -> pd.DataF
                 row["kac_norm_mean"] = by_algo.loc["kac", "norm_mean"]
                 row["kac_within_10pct"] = bool(
                     row["kac_norm_mean"] >= row["best_ours_norm_mean"] - WITHIN)
+            for sb3 in by_algo.index[by_algo.index.isin(SB3_ALGOS)]:
+                row[f"{sb3}_time_ratio"] = by_algo.loc[sb3, "train_s_mean"] / ours.loc[best, "train_s_mean"]
             if PPO in by_algo.index:
                 row["ppo_score_mean"] = by_algo.loc[PPO, "score_mean"]
                 row["ours_ge_ppo"] = bool(row["best_ours_score_mean"] >= row["ppo_score_mean"])
