@@ -3,9 +3,9 @@
 Paths, all on KACCartPole-v0 in this process, one after the other:
 - ``compiled``: ``agent.learn_trials(total_timesteps=N)``, the fused numba loop;
 - ``compiled-acrobot``: the same loop for ``kac-lambda-diagonal``, KAC(lambda)
-  with a diagonal P and the generic preset's tile coder and options
-  (``TILE_CODED_KAC``) on KACAcrobot-v0, trials of 300 steps (with ``kac``
-  in ``--algos``);
+  with a diagonal P on KACAcrobot-v0 with KACAgent's acrobot preset (what
+  ``kac-bench acrobot`` runs: 32 tilings, lambda 0.9, 4096 hashed cells),
+  trials of 300 steps (with ``kac`` in ``--algos``);
 - ``gymnasium``: ``agent.learn(N)`` on ``gymnasium.make("KACCartPole-v0")``;
 - ``sb3``: SB3 SAC and PPO ``learn(N)`` with one torch thread (hyperparameters
   of the [cartpole.*] tables of the SB3 hyperparameter file);
@@ -35,9 +35,6 @@ CARTPOLE_ID = "KACCartPole-v0"
 WARMUP_STEPS = 2_000
 #: KAC(lambda) with a diagonal P on the generic preset's hashed tile coder (8 tilings x 4096 cells)
 #: and its options (step size per tiling, TD-error scale, clipping-aware actor, gamma 0.99)
-TILE_CODED_KAC = {"hashing": "hash", "tilings": "asymmetric", "n_tilings": 8, "n_partitions": 8,
-                  "actor_cells": 4096, "critic_cells": 4096, "lam": 0.9, "covariance": "diagonal",
-                  "gamma": 0.99, "step_size_per_tiling": True, "td_scale_rate": 1e-3, "clip_aware": True}
 
 
 def _timed_repeats(prepare, steps: int, warmup: int, repeat: int) -> list[float]:
@@ -69,11 +66,11 @@ def time_compiled(algo: str, steps: int, repeat: int = 1) -> list[float]:
 
 
 def time_compiled_tile_coded(steps: int, repeat: int = 1) -> list[float]:
-    """Seconds for ``steps`` acrobot steps of ``TILE_CODED_KAC`` in the compiled loop, ``repeat`` times."""
+    """Seconds for ``steps`` acrobot steps of KACAgent's acrobot preset in the compiled loop, ``repeat`` times."""
     from kac_gym.agents import KACAgent
 
     def prepare(n):
-        agent = KACAgent("KACAcrobot-v0", seed=0, **TILE_CODED_KAC)
+        agent = KACAgent("KACAcrobot-v0", seed=0)  # the preset kac-bench acrobot runs (KAC(lambda), diagonal P)
         return lambda: agent.learn_trials(max_trials=n, max_steps=300, stop_on_success=False,
                                           record_trajectory=False, total_timesteps=n)
 
