@@ -76,11 +76,29 @@ def test_learn_trials_equals_learn_for_every_critic_kind(env_id, cls, kwargs, ki
 
 @pytest.mark.parametrize("env_id", ENVS)
 @pytest.mark.parametrize("address", ADDRESSES[1:], ids=["hash", "mixed_radix"])
-@pytest.mark.parametrize("cls, kwargs", [(KACAgent, {"lam": 0.9, "covariance": "diagonal"}),
-                                         (ACAgent, {"lam": 0.9}), (KACAgent, {})],
-                         ids=["kac_lambda_diagonal", "ac", "kac"])
+@pytest.mark.parametrize("cls, kwargs", [
+    (KACAgent, {"lam": 0.9, "covariance": "diagonal"}), (ACAgent, {"lam": 0.9}), (KACAgent, {}),
+    (KACAgent, {"lam": 0.9, "covariance": "full", "critic_cells": 128}),
+    (KACAgent, {"lam": 0.5, "covariance": "diagonal", "process_noise": 1e-4}),
+    (KACAgent, {"lam": 0.0, "covariance": "diagonal"}),
+    (ACAgent, {"lam": 0.9, "objective": "residual"}), (FastAHCAgent, {"lam": 0.9, "critic_cells": 64})],
+    ids=["kac_lambda_diagonal", "ac", "kac", "kac_lambda_full", "kac_lambda_q", "kac_lam0_diagonal",
+         "ac_residual", "fast_ahc"])
 def test_learn_trials_equals_learn_for_tile_coded_addresses(env_id, address, cls, kwargs):
     gymnasium_path, fused = _pair(cls, env_id, {**kwargs, **address, **GENERIC})
     gymnasium_path.learn(STEPS)
-    fused.learn_trials(max_trials=10**6, total_timesteps=STEPS, stop_on_success=False)
+    result = fused.learn_trials(max_trials=10**6, total_timesteps=STEPS, stop_on_success=False)
+    assert len(result.trial_steps) > 1  # several trials: the traces restart
     _assert_same(gymnasium_path, fused)
+
+
+@pytest.mark.parametrize("cls, kwargs", [(KACAgent, {"lam": 0.9, "covariance": "diagonal"}),
+                                         (ACAgent, {"lam": 0.9})], ids=["kac_lambda_diagonal", "ac"])
+def test_trial_lengths_equal_learn_episodes(cls, kwargs):
+    """Table III's protocol: the trial lengths of learn_trials are learn()'s episode lengths."""
+    a, b = _pair(cls, "KACAcrobot-v0", {**kwargs, **ADDRESSES[1], **GENERIC})
+    res = a.learn_trials(max_trials=30, max_steps=300, stop_on_success=False)
+    b.stats_window_size = 10**6
+    b.learn(int(res.env_steps))
+    assert [e["l"] for e in b.ep_info_buffer] == [int(s) for s in res.trial_steps]
+    np.testing.assert_array_equal(a.w, b.w)
