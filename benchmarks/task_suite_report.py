@@ -1,0 +1,84 @@
+"""The Markdown tables of docs/results_tasks.md, from the committed ``kac-bench aggregate`` folders.
+
+    python benchmarks/task_suite_report.py benchmarks/results/aggregate_tasks \\
+        benchmarks/results/aggregate_tasks_10k
+
+Prints, for the first folder (each algorithm at its own budget): one table
+per task, the aggregate and the criteria; for the second (every algorithm
+at 10k env steps): the aggregate. Every number is read from the CSVs; the
+script computes nothing but formatting.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+ORDER = ["kac", "fast-ahc", "ac", "frozen", "random", "ppo", "sac"]
+
+
+def _algo_key(series: pd.Series) -> pd.Series:
+    return series.map(lambda a: ORDER.index(a) if a in ORDER else len(ORDER))
+
+
+def number(x, digits: int = 1) -> str:
+    return "-" if pd.isna(x) else f"{x:,.{digits}f}"
+
+
+def task_tables(folder: Path) -> str:
+    tasks = pd.read_csv(folder / "aggregate_tasks.csv")
+    out = []
+    for env, group in tasks.groupby("env", sort=True):
+        group = group.sort_values("algo", key=_algo_key)
+        out.append(f"**{env}** (random {number(group['random'].iloc[0])}, best {number(group['best'].iloc[0])})\n")
+        out.append("| algo | runs | env steps | final return, mean | normalised, mean | normalised, IQM | train s / run | folder |")
+        out.append("|---|---|---|---|---|---|---|---|")
+        for row in group.itertuples():
+            out.append(f"| {row.algo} | {row.runs} | {int(row.budget):,} | {number(row.score_mean)} | "
+                       f"{number(row.norm_mean, 2)} | {number(row.norm_iqm, 2)} | {number(row.train_s_mean)} | "
+                       f"`{Path(str(row.folder)).name}` |")
+        out.append("")
+    return "\n".join(out)
+
+
+def aggregate_table(folder: Path) -> str:
+    scores = pd.read_csv(folder / "aggregate_scores.csv").sort_values("iqm", ascending=False)
+    out = ["| algo | IQM of normalised scores [95% CI] | mean | runs | tasks |", "|---|---|---|---|---|"]
+    for row in scores.itertuples():
+        out.append(f"| {row.algo} | {row.iqm:.2f} [{row.iqm_ci_low:.2f}, {row.iqm_ci_high:.2f}] | {row.mean:.2f} | "
+                   f"{row.runs} | {row.tasks} |")
+    return "\n".join(out)
+
+
+def criteria_table(folder: Path) -> str:
+    crit = pd.read_csv(folder / "aggregate_criteria.csv")
+    ratios = [c for c in crit.columns if c.endswith("_time_ratio")]
+    head = ["task", "KAC norm.", "best of ours", "its norm.", "KAC within 0.1", "best of ours' return",
+            "PPO return", "ours >= PPO", *[f"{c.split('_')[0].upper()} s / ours s" for c in ratios]]
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for row in crit.itertuples():
+        cells = [row.env, number(row.kac_norm_mean, 2), row.best_ours, number(row.best_ours_norm_mean, 2),
+                 str(row.kac_within_10pct), number(row.best_ours_score_mean), number(row.ppo_score_mean),
+                 str(row.ours_ge_ppo), *[number(getattr(row, c), 1) for c in ratios]]
+        out.append("| " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
+def main(argv: list[str]) -> int:
+    if not argv:
+        print(__doc__, file=sys.stderr)
+        return 2
+    final = Path(argv[0])
+    print(task_tables(final))
+    print(aggregate_table(final), "\n")
+    print(criteria_table(final), "\n")
+    for folder in argv[1:]:
+        print(f"{folder}:\n")
+        print(aggregate_table(Path(folder)), "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
