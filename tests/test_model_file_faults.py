@@ -272,3 +272,22 @@ def test_folder_is_fsynced_after_the_rename(tmp_path, monkeypatch):
     monkeypatch.setattr(atomic_write, "_fsync_dir", lambda folder: synced.append(folder))
     KACAgent("KACCartPole-v0", seed=0).save(tmp_path / "a.zip")
     assert synced == [tmp_path]
+
+
+def test_a_small_file_declaring_a_large_agent_is_refused_before_allocating(kac_members):
+    """actor_cells = critic_cells = 2^24 (the cap) with the saved 2 KB arrays: refused by the declared
+    member sizes, before 2 x 128 MiB of weights (and the scratch) are allocated."""
+    import tracemalloc
+
+    members = edit_data(kac_members, lambda d: d["hyperparameters"].update(
+        hashing="hash", actor_cells=2**24, critic_cells=2**24, covariance="diagonal"))
+    tracemalloc.start()
+    with pytest.raises(CorruptModelError, match=r"arrays/w.npy.*fewer than the 134217728 .* 16777216 float64"):
+        _load_bytes(build_zip(members))
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 32 * 2**20
+    missing = {k: v for k, v in members.items() if k != "arrays/v.npy"}
+    members["arrays/w.npy"] = npy_bytes(np.zeros(2**24))  # a w of the declared size, but no v
+    with pytest.raises(CorruptModelError, match=r"arrays/v.npy.*is missing"):
+        _load_bytes(build_zip({**missing, "arrays/w.npy": members["arrays/w.npy"]}))

@@ -148,7 +148,12 @@ class BaseAgent:
     def _validate_own(self, hyper: dict) -> None:
         """Validate the subclass' own hyperparameters in place."""
 
-    def _setup(self, observation_space, action_space, hyper: dict, seed, verbose) -> None:
+    def _setup(self, observation_space, action_space, hyper: dict, seed, verbose, before_allocation=None) -> None:
+        """Validate ``hyper`` and the spaces, build the CMACs, then allocate the parameters.
+
+        ``before_allocation(self)`` (``load``'s check of the file's array sizes)
+        runs once everything is validated and before the weights are allocated.
+        """
         obs_space = check_box("observation_space", observation_space)
         act_space = check_box("action_space", action_space)
         check_int("action dimensions", act_space.shape[0], maximum=MAX_ACTION_DIM)
@@ -181,7 +186,9 @@ class BaseAgent:
                                 N=N_c, hashing=h["hashing"], tilings=h["tilings"])
         #: D, the action dimensions: D = 1 keeps the scalar actor (w of shape (N_a,)), D > 1 one row per dimension
         self.action_dim = int(act_space.shape[0])
-        check_actor_rows(self.action_dim, self.actor_cmac.num_cells)
+        self._check_sizes()
+        if before_allocation is not None:
+            before_allocation(self)
         self._init_parameters()
         self._idx_a = np.empty(h["n_tilings"], dtype=np.int64)
         self._idx_c = np.empty(h["n_tilings"], dtype=np.int64)
@@ -202,6 +209,10 @@ class BaseAgent:
         self._num_timesteps_at_start = 0
         self.env = None
         self._vec_view = None  # the SB3 VecEnv the env came in, if any (see get_env)
+
+    def _check_sizes(self) -> None:
+        """The caps of the arrays :meth:`_init_parameters` will allocate (``ValueError``); subclasses add theirs."""
+        check_actor_rows(self.action_dim, self.actor_cmac.num_cells)
 
     def _init_parameters(self) -> None:
         """Zero actor and critic weights (Table I); critic state set by subclasses."""

@@ -47,9 +47,12 @@ class FastAHCAgent(BaseAgent):
         h["beta"] = check_float("beta", h["beta"], 0.0, math.inf, low_open=True)
         h["lam"] = check_float("lam", h["lam"], 0.0, 1.0, low_open=False)
 
+    def _check_sizes(self) -> None:
+        super()._check_sizes()
+        check_full_covariance_cells(self.critic_cmac.num_cells)
+
     def _init_parameters(self) -> None:
         super()._init_parameters()
         N = self.critic_cmac.num_cells
-        check_full_covariance_cells(N)
         self.P = self.hyperparameters["beta"] * np.eye(N)  # P0 = beta I
         self.trace = np.zeros(N)  # eligibility trace z

@@ -83,11 +83,15 @@ class KACAgent(BaseAgent):
             return CriticKind.KALMAN_LAMBDA if self.full_covariance else CriticKind.DIAGONAL_KALMAN_LAMBDA
         return CriticKind.KALMAN if self.full_covariance else CriticKind.DIAGONAL_KALMAN
 
+    def _check_sizes(self) -> None:
+        super()._check_sizes()
+        if self.full_covariance:
+            check_full_covariance_cells(self.critic_cmac.num_cells)
+
     def _init_parameters(self) -> None:
         super()._init_parameters()
         N, beta = self.critic_cmac.num_cells, self.hyperparameters["beta"]
         if self.full_covariance:
-            check_full_covariance_cells(N)
             self.P = beta * np.eye(N)  # P0 = beta I
         else:
             self.p_diag = np.full(N, beta)  # diag(P0)

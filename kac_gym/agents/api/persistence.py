@@ -16,7 +16,7 @@ import numpy as np
 from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.limits import MAX_OBS_DIM, MAX_TIMESTEPS, check_int
 from kac_gym.agents.api.parameter_checks import parameter_problems, unknown_hyperparameters
-from kac_gym.agents.api.serialization import open_agent_zip, write_agent_zip
+from kac_gym.agents.api.serialization import CorruptModelError, open_agent_zip, write_agent_zip
 
 __all__ = ["agent_from_data", "load_agent", "register_agent_class", "renamed_format1", "save_agent",
            "set_agent_parameters", "stored_name"]
@@ -150,16 +150,44 @@ def agent_from_data(cls, model):
         if unknown:
             raise ValueError(f"unknown hyperparameter(s) {unknown} for {target.__name__}")
         agent = target.__new__(target)
-        agent._setup(obs_space, act_space, data["hyperparameters"], None, 0)
+        agent._setup(obs_space, act_space, data["hyperparameters"], None, 0,
+                     before_allocation=lambda a: check_declared_weights(model, a))
         agent.rng.bit_generator.state = data["rng_state"]
         seed = data.get("seed")
         agent.seed = None if seed is None else check_int("seed", seed, minimum=0)
         agent.num_timesteps = check_int("num_timesteps", data["num_timesteps"], 0, MAX_TIMESTEPS)
         agent._episode_num = check_int("episode_num", data.get("episode_num", 0), 0, MAX_TIMESTEPS)
+    except CorruptModelError:  # an array the file lacks (check_declared_weights): already names its member
+        raise
     except (KeyError, TypeError, AttributeError, ValueError, OverflowError, IndexError,
             RecursionError) as exc:
         raise model.error("data.json", f"has a missing or malformed field: {exc!r}") from None
     return agent
+
+
+#: weight arrays of at least this many bytes are checked against the file's declared sizes before allocation
+CHECKED_BYTES = 2**20
+
+
+def check_declared_weights(model, agent) -> None:
+    """Refuse a file whose ``w`` / ``v`` are smaller than the agent it declares, before that agent is allocated.
+
+    Called by ``_setup`` once the hyperparameters passed their checks and
+    caps and the CMACs are built, before the weights are allocated: the
+    sizes the agent needs (``w``: D x N_a, ``v``: N_c) against the sizes the
+    zip directory declares, so a small file that declares a large agent
+    costs nothing. Arrays below :data:`CHECKED_BYTES` are left to the
+    header checks of ``read_into`` (which name a wrong dtype or shape).
+    """
+    for name, count in (("w", agent.action_dim * agent.actor_cmac.num_cells), ("v", agent.critic_cmac.num_cells)):
+        if 8 * count < CHECKED_BYTES:
+            continue
+        size = model.declared_size(name)
+        if size is None:
+            raise model.error(f"arrays/{name}.npy", "is missing")
+        if size < 8 * count:
+            raise model.error(f"arrays/{name}.npy", f"declares {size} bytes, fewer than the {8 * count} "
+                                                    f"of the {count} float64 weights its hyperparameters need")
 
 
 def space_to_json(space: gym.spaces.Box) -> dict:

@@ -286,6 +286,11 @@ class AgentZip:
                                   if name.startswith(_ARRAYS) and name.endswith(".npy"))
         self.data = self._read_data()
 
+    def declared_size(self, name: str) -> int | None:
+        """The uncompressed size the zip directory declares for array ``name``, or None if it is absent."""
+        info = self._infos.get(f"{_ARRAYS}{name}.npy")
+        return None if info is None else info.file_size
+
     def error(self, member: str | None, problem: str) -> CorruptModelError:
         """A :class:`CorruptModelError` about ``member`` of this file."""
         return CorruptModelError(self.source, member, problem)
