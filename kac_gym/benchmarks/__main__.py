@@ -1,8 +1,6 @@
 """``python -m kac_gym.benchmarks`` is ``kac-bench``."""
 
-import sys
-
-from kac_gym.benchmarks.cli import main
+from kac_gym.benchmarks.cli import console_main
 
 if __name__ == "__main__":  # guard: spawned workers import this module as __mp_main__
-    sys.exit(main())
+    console_main()

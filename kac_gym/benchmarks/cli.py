@@ -11,6 +11,7 @@ argparse-style message before any work starts.
 import argparse
 import contextlib
 import logging
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -369,8 +370,25 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     print(f"kac-bench: warning{kind}: {text}", file=sys.stderr if file is None else file)
 
 
+def console_main() -> None:
+    """The ``kac-bench`` console script and ``python -m kac_gym.benchmarks``: :func:`main`, then exit.
+
+    After an interrupt (exit code 130) the process ends with ``os._exit``:
+    by then every finished run is saved (files are written atomically, the
+    ``--out`` lock is released), and Python's own exit handlers would join
+    the process pool's manager thread without a timeout, which can wait for
+    a pool stopped halfway through its start-up.
+    """
+    code = main()
+    if code == 130:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(130)
+    sys.exit(code)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``kac-bench`` console script."""
+    """Run ``kac-bench`` with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
     argv = sys.argv[1:] if argv is None else list(argv)
     command = next((a for a in argv if not a.startswith("-")), None)
     parser = build_parser(command)
