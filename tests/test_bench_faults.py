@@ -142,11 +142,11 @@ def test_sigint_during_start_up_exits_cleanly(tmp_path, offset):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="known: about 1 SIGINT in 50, ~3 s after start, still leaves "
-                   "kac-bench running past 15 s (seen in 3 of 4 runs under pytest -n 2; cause not yet "
-                   "found); issue 19 item 4 stays open")
 def test_fifty_sigints_during_pool_start_up(tmp_path):
-    """The issue's 50 SIGINTs (3 hung, 1 printed a traceback before): all exit 130, cleanly."""
+    """The issue's 50 SIGINTs (3 hung, 1 printed a traceback before): all exit 130, cleanly.
+
+    The hang (about 1 in 50) was Python's exit handler joining the pool's manager thread without a
+    timeout; kac-bench now ends with os._exit(130) after an interrupt (cli.console_main)."""
     for i in range(50):
         out = tmp_path / f"run{i}"
         _check_interrupted(out, *_interrupt(out, SIGINT_OFFSETS[i % len(SIGINT_OFFSETS)] + 0.01 * i))
