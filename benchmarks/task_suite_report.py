@@ -3,6 +3,8 @@
     python benchmarks/task_suite_report.py benchmarks/results/aggregate_tasks \\
         benchmarks/results/aggregate_tasks_10k
 
+    python benchmarks/task_suite_report.py --tune benchmarks/results/tune_reacher_kac ...
+
 Prints, for the first folder (each algorithm at its own budget): one table
 per task, the aggregate and the criteria; for the second (every algorithm
 at 10k env steps): the aggregate. Every number is read from the CSVs; the
@@ -66,10 +68,27 @@ def criteria_table(folder: Path) -> str:
     return "\n".join(out)
 
 
+def tune_table(folder: Path) -> str:
+    """The trials of a ``kac-bench tune`` study (``tune_trials.csv``), the best value in bold."""
+    trials = pd.read_csv(folder / "tune_trials.csv")
+    params = [c for c in ("gamma", "alpha", "k1", "lam", "beta") if c in trials.columns]
+    best = trials["value"].idxmax()
+    out = ["| trial | state | value | " + " | ".join(params) + " |", "|---|---|---|" + "---|" * len(params)]
+    for i, row in trials.iterrows():
+        value = f"**{row['value']:.1f}**" if i == best else f"{row['value']:.1f}"
+        out.append(f"| {row['trial']} | {row['state']} | {value} | " +
+                   " | ".join(f"{row[c]:.4g}" for c in params) + " |")
+    return "\n".join(out)
+
+
 def main(argv: list[str]) -> int:
     if not argv:
         print(__doc__, file=sys.stderr)
         return 2
+    if argv[0] == "--tune":
+        for folder in argv[1:]:
+            print(f"{folder}:\n\n{tune_table(Path(folder))}\n")
+        return 0
     final = Path(argv[0])
     print(task_tables(final))
     print(aggregate_table(final), "\n")
