@@ -56,15 +56,35 @@ def aggregate_table(folder: Path) -> str:
 
 def criteria_table(folder: Path) -> str:
     crit = pd.read_csv(folder / "aggregate_criteria.csv")
-    ratios = [c for c in crit.columns if c.endswith("_time_ratio")]
     head = ["task", "KAC norm.", "best of ours", "its norm.", "KAC within 0.1", "best of ours' return",
-            "PPO return", "ours >= PPO", *[f"{c.split('_')[0].upper()} s / ours s" for c in ratios]]
+            "PPO return", "ours >= PPO"]
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row in crit.itertuples():
         cells = [row.env, number(row.kac_norm_mean, 2), row.best_ours, number(row.best_ours_norm_mean, 2),
                  str(row.kac_within_10pct), number(row.best_ours_score_mean), number(row.ppo_score_mean),
-                 str(row.ours_ge_ppo), *[number(getattr(row, c), 1) for c in ratios]]
+                 str(row.ours_ge_ppo)]
         out.append("| " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
+def wall_clock_table(folder: Path) -> str:
+    """Per task and SB3 algorithm: train seconds, and how fast the best of ours reaches its final score."""
+    crit = pd.read_csv(folder / "aggregate_criteria.csv")
+    tasks = pd.read_csv(folder / "aggregate_tasks.csv")
+    out = ["| task | SB3 algo | its score | its train s / run | best of ours | its train s / run | "
+           "ours' runs reaching the SB3 score | ours' train s to it (median) | SB3 s / ours s to it |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for row in crit.itertuples():
+        by_algo = tasks[(tasks["env"] == row.env) & (tasks["runs"] > 0)].set_index("algo")
+        for sb3 in ("ppo", "sac"):
+            if sb3 not in by_algo.index:
+                continue
+            reached = getattr(row, f"{sb3}_reached", "-")
+            out.append(f"| {row.env} | {sb3} | {number(by_algo.loc[sb3, 'score_mean'])} | "
+                       f"{number(by_algo.loc[sb3, 'train_s_mean'])} | {row.best_ours} | "
+                       f"{number(by_algo.loc[row.best_ours, 'train_s_mean'])} | {reached} | "
+                       f"{number(getattr(row, f'{sb3}_reach_s', float('nan')), 2)} | "
+                       f"{number(getattr(row, f'{sb3}_reach_ratio', float('nan')), 0)} |")
     return "\n".join(out)
 
 
@@ -93,6 +113,7 @@ def main(argv: list[str]) -> int:
     print(task_tables(final))
     print(aggregate_table(final), "\n")
     print(criteria_table(final), "\n")
+    print(wall_clock_table(final), "\n")
     for folder in argv[1:]:
         print(f"{folder}:\n")
         print(aggregate_table(Path(folder)), "\n")

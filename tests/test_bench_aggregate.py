@@ -258,3 +258,14 @@ def test_time_ratios_of_the_sb3_algorithms_to_the_best_of_ours(tmp_path):
     # at --at-steps: the seconds of the evaluation used (evaluation k at k * 0.1 s in these folders)
     at = agg.aggregate([folder], at_steps=100, resamples=50).tasks.set_index("algo")
     assert at.loc["ppo", "train_s_mean"] == pytest.approx(0.1)
+
+
+def test_reach_times_of_the_best_of_ours_to_each_sb3_score(tmp_path):
+    """ac's evaluations (0.1 s apart): [10, 40, 60] and [10, 20, 30]; ppo's mean final 50, 60 s a run."""
+    folder = write_gym_folder(tmp_path / "r", "TaskR-v0", 300, {
+        "random": [0, 0], "ac": [60, 30], "ppo": [50, 50]}, eval_every=100,
+        curves={"ac": [[10, 40, 60], [10, 20, 30]]}, train_s={"ppo": 60.0})
+    row = agg.aggregate([folder], resamples=50).criteria.iloc[0]
+    assert row["best_ours"] == "ac" and row["ppo_reached"] == "1/2"
+    assert row["ppo_reach_s"] == pytest.approx(0.3)       # run 0 first reaches 50 at its third evaluation
+    assert row["ppo_reach_ratio"] == pytest.approx(60.0 / 0.3)

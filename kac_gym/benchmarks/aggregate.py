@@ -412,6 +412,40 @@ def criteria_table(tasks: pd.DataFrame, at_steps: int | None = None) -> pd.DataF
     return pd.DataFrame(rows)
 
 
+def add_reach_times(criteria: pd.DataFrame, tasks: pd.DataFrame, trials: pd.DataFrame) -> pd.DataFrame:
+    """Per task and SB3 algorithm: how fast the best of ours reaches that algorithm's final score.
+
+    ``<sb3>_reached``: the runs of the best of ours (``best_ours``) whose
+    evaluation return reaches the SB3 algorithm's mean score on the task, as
+    ``k/n``; ``<sb3>_reach_s``: the median training seconds (``train_wall_s``
+    of ``gym_trials.csv``) at the first such evaluation, over those runs;
+    ``<sb3>_reach_ratio``: the SB3 algorithm's mean training seconds over
+    it (> 1: ours got to the SB3 algorithm's final score in less wall
+    clock than the SB3 algorithm took). Empty where nothing reaches it.
+    """
+    if "train_wall_s" not in trials.columns or criteria.empty:
+        return criteria
+    criteria = criteria.copy()
+    for i, row in criteria.iterrows():
+        env, best = row["env"], row["best_ours"]
+        if not best:
+            continue
+        by_algo = tasks[(tasks["env"] == env) & (tasks["runs"] > 0)].set_index("algo")
+        mine = trials[(trials["env"] == env) & (trials["algo"] == best)]
+        for sb3 in by_algo.index[by_algo.index.isin(SB3_ALGOS)]:
+            target = by_algo.loc[sb3, "score_mean"]
+            hits = (mine[mine["return_mean"] >= target].sort_values("env_steps")
+                    .groupby("run", sort=False)["train_wall_s"].first())
+            n = mine["run"].nunique()
+            criteria.loc[i, f"{sb3}_reached"] = f"{len(hits)}/{n}"
+            if len(hits):
+                seconds = float(pd.to_numeric(hits, errors="coerce").median())
+                criteria.loc[i, f"{sb3}_reach_s"] = seconds
+                criteria.loc[i, f"{sb3}_reach_ratio"] = (by_algo.loc[sb3, "train_s_mean"] / seconds
+                                                         if seconds > 0 else np.nan)
+    return criteria
+
+
 # ----------------------------------------------------------------------------- all of it
 
 @dataclass
@@ -435,8 +469,9 @@ def aggregate(paths, at_steps: int | None = None, seed: int = SEED,
     bounds = task_bounds(runs, scores)
     normed = normalise(scores, bounds)
     tasks = task_table(normed, bounds, excluded)
+    criteria = criteria_table(tasks, at_steps)
     return Aggregate(scores=algo_scores(normed, resamples, seed),
-                     tasks=tasks, criteria=criteria_table(tasks, at_steps),
+                     tasks=tasks, criteria=add_reach_times(criteria, tasks, trials),
                      profile=performance_profile(normed, TAUS, resamples, seed),
                      notes=[*notes, *(f"{e['env']} {e['algo']}: {e['note']}" for e in excluded)])
 
