@@ -9,7 +9,6 @@ import pytest
 from kac_gym.agents.kernels.cmac import HASH_PAPER, cmac_active_cells, uniform_offsets
 from kac_gym.agents.kernels.kalman_critic import (
     diagonal_kalman_td_update,
-    diagonal_kalman_td_update_reference,
     kalman_td_update,
     kalman_td_update_reference,
 )
@@ -65,46 +64,6 @@ def test_terminal_step_by_hand_with_a_repeated_cell():
     S = 1.0 + beta * 4.0
     np.testing.assert_allclose(v, [0.1, -0.2, 0.3 + 2 * beta * -1.6 / S], rtol=1e-14)
     np.testing.assert_allclose(P, np.diag([beta, beta, beta - (2 * beta) ** 2 / S]), rtol=1e-14)
-
-
-@pytest.mark.parametrize("terminal", [False, True])
-def test_kernel_equals_reference(terminal):
-    rng = np.random.default_rng(0)
-    N, C = 12, 4
-    for _ in range(50):
-        v = rng.standard_normal(N)
-        P = _random_spd(rng, N)
-        idx = rng.integers(0, N, C)
-        idx_next = rng.integers(0, N, C)
-        idx_next[0] = idx[0]  # overlap between s and s'
-        r, gamma = rng.standard_normal(), rng.uniform(0.5, 1.0)
-        v2, P2 = v.copy(), P.copy()
-        d1 = kalman_td_update(v, P, idx, idx_next, r, gamma, terminal, np.full(3 * N, np.nan))
-        d2 = kalman_td_update_reference(v2, P2, idx, idx_next, r, gamma, terminal, None)
-        assert d1 == pytest.approx(d2, rel=1e-13, abs=1e-14)
-        np.testing.assert_allclose(v, v2, rtol=1e-12, atol=1e-13)
-        np.testing.assert_allclose(P, P2, rtol=1e-12, atol=1e-13)
-        assert np.array_equal(P, P.T)
-
-
-@pytest.mark.parametrize("terminal", [False, True])
-def test_diagonal_kernel_equals_reference(terminal):
-    rng = np.random.default_rng(1)
-    N, C = 12, 4
-    for _ in range(50):
-        v = rng.standard_normal(N)
-        p = rng.uniform(0.01, 2.0, N)
-        idx = rng.integers(0, N, C)
-        idx_next = rng.integers(0, N, C)
-        idx_next[1] = idx[2]
-        idx[3] = idx[0]
-        r, gamma = rng.standard_normal(), rng.uniform(0.5, 1.0)
-        v2, p2 = v.copy(), p.copy()
-        d1 = diagonal_kalman_td_update(v, p, idx, idx_next, r, gamma, terminal)
-        d2 = diagonal_kalman_td_update_reference(v2, p2, idx, idx_next, r, gamma, terminal)
-        assert d1 == pytest.approx(d2, rel=1e-13, abs=1e-14)
-        np.testing.assert_allclose(v, v2, rtol=1e-13, atol=1e-14)
-        np.testing.assert_allclose(p, p2, rtol=1e-13, atol=1e-14)
 
 
 def test_diagonal_equals_full_when_dphi_has_one_nonzero():

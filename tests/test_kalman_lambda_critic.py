@@ -1,4 +1,4 @@
-"""KAC(lambda) critics: hand-computed steps, dense twins, lambda = 0 is the paper's KAC."""
+"""KAC(lambda) critics: hand-computed steps, lambda = 0 is the paper's KAC (the dense twins: test_kernel_twins.py)."""
 
 import numpy as np
 import pytest
@@ -8,9 +8,7 @@ from kac_gym.agents.kernels.traces import trace_support
 from kac_gym.agents.kernels.kalman_critic import diagonal_kalman_td_update, kalman_td_update
 from kac_gym.agents.kernels.kalman_lambda_critic import (
     diagonal_kalman_lambda_td_update,
-    diagonal_kalman_lambda_td_update_reference,
     kalman_lambda_td_update,
-    kalman_lambda_td_update_reference,
 )
 
 IDX, IDX_NEXT = np.array([0]), np.array([1])
@@ -49,38 +47,6 @@ def test_terminal_step_drops_the_next_state():
     assert delta == -2.0                                   # -1 - V(s) (V(s') = 0)
     np.testing.assert_allclose(e, [1.0, 0.0])
     np.testing.assert_allclose(v, [1.0 + 2.0 * -2.0 / 3.0, 2.0])   # S = 1 + 2
-
-
-@pytest.mark.parametrize("full", [True, False])
-def test_kernels_match_their_dense_twins(full):
-    rng = np.random.default_rng(3)
-    N, C = 12, 3
-    v1 = rng.standard_normal(N)
-    P1 = np.eye(N) * 0.7 if full else np.full(N, 0.7)
-    e1 = np.zeros(N)
-    v2, P2, e2 = v1.copy(), P1.copy(), e1.copy()
-    s1, s2 = trace_support(e1), trace_support(e2)
-    work = np.zeros(2 * N)
-    for t in range(200):
-        idx, idx_next = rng.integers(0, N, C), rng.integers(0, N, C)
-        r, term = rng.standard_normal(), rng.random() < 0.1
-        if full:
-            d1 = kalman_lambda_td_update(v1, P1, e1, idx, idx_next, r, 0.95, 0.8, 1e-3, term, work)
-            d2 = kalman_lambda_td_update_reference(v2, P2, e2, idx, idx_next, r, 0.95, 0.8, 1e-3, term)
-        else:
-            d1 = diagonal_kalman_lambda_td_update(v1, P1, e1, s1, idx, idx_next, r, 0.95, 0.8, 1e-3, term)
-            d2 = diagonal_kalman_lambda_td_update_reference(v2, P2, e2, s2, idx, idx_next, r, 0.95, 0.8, 1e-3,
-                                                            term)
-            np.testing.assert_array_equal(s1[: s1[0] + 1], s2[: s2[0] + 1])  # the nonzero entries, ascending
-        assert d1 == pytest.approx(d2, rel=1e-10, abs=1e-12)
-        if term:
-            e1[:] = 0.0
-            e2[:] = 0.0
-            s1[0] = s2[0] = 0
-    np.testing.assert_allclose(v1, v2, rtol=1e-10, atol=1e-12)
-    np.testing.assert_allclose(P1, P2, rtol=1e-10, atol=1e-12)
-    if full:
-        np.testing.assert_array_equal(P1, P1.T)
 
 
 @pytest.mark.parametrize("full", [True, False])

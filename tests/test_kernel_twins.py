@@ -115,7 +115,7 @@ def case_symmetric_kalman_update(rng):
 
 def case_kalman_lambda_td_update(rng):
     idx, nxt, r, term = _transition(rng)
-    return (rng.standard_normal(N), _spd(rng, N), _trace(rng), idx, nxt, r, 0.9, 0.8, 1e-3, term,
+    return (rng.standard_normal(N), _spd(rng, N), _trace(rng), idx, nxt, r, 0.9, float(rng.choice([0.0, 0.8])), 1e-3, term,
             np.zeros(2 * N)), 1e-12
 
 
@@ -128,7 +128,7 @@ def _sparse_trace(rng):
 def case_diagonal_kalman_lambda_td_update(rng):
     idx, nxt, r, term = _transition(rng)
     e, support = _sparse_trace(rng)
-    return (rng.standard_normal(N), rng.random(N) + 0.1, e, support, idx, nxt, r, 0.9, 0.8,
+    return (rng.standard_normal(N), rng.random(N) + 0.1, e, support, idx, nxt, r, 0.9, float(rng.choice([0.0, 0.8])),
             float(rng.choice([0.0, 1e-3])), term), 1e-12
 
 
@@ -140,18 +140,18 @@ def case_sparse_dphi_trace_step(rng):
 
 def case_rls_td_update(rng):
     idx, nxt, r, term = _transition(rng)
-    return (rng.standard_normal(N), _spd(rng, N), _trace(rng), idx, nxt, r, 0.9, 0.8, term,
+    return (rng.standard_normal(N), _spd(rng, N), _trace(rng), idx, nxt, r, 0.9, float(rng.choice([0.0, 0.8])), term,
             np.zeros(2 * N)), 1e-11
 
 
 def case_td_lambda_update(rng):
     idx, nxt, r, term = _transition(rng)
-    return (rng.standard_normal(N), _trace(rng), idx, nxt, r, 0.9, 0.8, 0.1, term), 1e-15
+    return (rng.standard_normal(N), _trace(rng), idx, nxt, r, 0.9, float(rng.choice([0.0, 0.8])), 0.1, term), 1e-15
 
 
 def case_residual_td_lambda_update(rng):
     idx, nxt, r, term = _transition(rng)
-    return (rng.standard_normal(N), _trace(rng), idx, nxt, r, 0.9, 0.8, 0.1, term), 1e-15
+    return (rng.standard_normal(N), _trace(rng), idx, nxt, r, 0.9, float(rng.choice([0.0, 0.8])), 0.1, term), 1e-15
 
 
 def _cmac_inputs(rng, mode):

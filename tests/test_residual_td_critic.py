@@ -1,4 +1,4 @@
-"""Residual-gradient TD(lambda) (``ACAgent(objective="residual")``): hand step, twin, KAC(lambda) link, agent option."""
+"""Residual-gradient TD(lambda) (``ACAgent(objective="residual")``): hand step, KAC(lambda) link, agent option (twin: test_kernel_twins.py)."""
 
 import numpy as np
 import pytest
@@ -28,23 +28,6 @@ def test_terminal_step_has_no_next_state_term():
     assert delta == 2.0  # 3 - V(s) = 3 - 1, V(s') = 0
     np.testing.assert_array_equal(e, [1.0, 0.0])
     np.testing.assert_array_equal(v, [2.0, 2.0])
-
-
-@pytest.mark.parametrize("terminal", [False, True])
-def test_kernel_equals_reference(terminal):
-    rng = np.random.default_rng(1)
-    N, C = 12, 4
-    for _ in range(50):
-        v, e = rng.standard_normal(N), rng.standard_normal(N)
-        idx, idx_next = rng.integers(0, N, C), rng.integers(0, N, C)
-        idx[1] = idx[0]
-        r, gamma, lam, beta = rng.standard_normal(), rng.uniform(0.5, 1), rng.uniform(0, 1), rng.uniform(0, 0.5)
-        v2, e2 = v.copy(), e.copy()
-        d1 = residual_td_lambda_update(v, e, idx, idx_next, r, gamma, lam, beta, terminal)
-        d2 = residual_td_lambda_update_reference(v2, e2, idx, idx_next, r, gamma, lam, beta, terminal)
-        assert d1 == pytest.approx(d2, rel=1e-13, abs=1e-14)
-        np.testing.assert_allclose(e, e2, rtol=1e-15, atol=1e-15)
-        np.testing.assert_allclose(v, v2, rtol=1e-13, atol=1e-14)
 
 
 def test_same_trace_and_direction_as_kac_lambda():

@@ -1,38 +1,15 @@
-"""Fast-AHC critic, RLS-TD(lambda): reference twin, trace, convergence to LSTD."""
+"""Fast-AHC critic, RLS-TD(lambda): hand step, convergence to LSTD, padding (its twin: test_kernel_twins.py)."""
 
 import numpy as np
 import pytest
 
-from kac_gym.agents.kernels.rls_td_critic import rls_td_update, rls_td_update_reference
+from kac_gym.agents.kernels.rls_td_critic import rls_td_update
 
 
 def _phi(N, idx):
     phi = np.zeros(N)
     np.add.at(phi, idx, 1.0)
     return phi
-
-
-@pytest.mark.parametrize("terminal", [False, True])
-@pytest.mark.parametrize("lam", [0.0, 0.6])
-def test_kernel_equals_reference(terminal, lam):
-    rng = np.random.default_rng(0)
-    N, C = 12, 4
-    for _ in range(50):
-        v = rng.standard_normal(N)
-        A = rng.standard_normal((N, N))
-        P = A @ A.T / N + np.eye(N)
-        z = rng.uniform(0.0, 2.0, N)
-        idx = rng.integers(0, N, C)
-        idx_next = rng.integers(0, N, C)
-        idx_next[2] = idx[1]
-        r, gamma = rng.standard_normal(), rng.uniform(0.5, 1.0)
-        v2, P2, z2 = v.copy(), P.copy(), z.copy()
-        d1 = rls_td_update(v, P, z, idx, idx_next, r, gamma, lam, terminal, np.full(2 * N, np.nan))
-        d2 = rls_td_update_reference(v2, P2, z2, idx, idx_next, r, gamma, lam, terminal, None)
-        assert d1 == pytest.approx(d2, rel=1e-13, abs=1e-14)
-        np.testing.assert_allclose(z, z2, rtol=1e-15)
-        np.testing.assert_allclose(v, v2, rtol=1e-12, atol=1e-13)
-        np.testing.assert_allclose(P, P2, rtol=1e-12, atol=1e-13)
 
 
 def test_one_step_by_hand():

@@ -1,26 +1,9 @@
-"""AC critic, linear TD(lambda): reference twin, hand step, tabular convergence."""
+"""AC critic, linear TD(lambda): hand step, tabular convergence (its twin: test_kernel_twins.py)."""
 
 import numpy as np
 import pytest
 
-from kac_gym.agents.kernels.td_critic import td_lambda_update, td_lambda_update_reference
-
-
-@pytest.mark.parametrize("terminal", [False, True])
-def test_kernel_equals_reference(terminal):
-    rng = np.random.default_rng(0)
-    N, C = 15, 4
-    for _ in range(50):
-        v, e = rng.standard_normal(N), rng.uniform(0.0, 2.0, N)
-        idx, idx_next = rng.integers(0, N, C), rng.integers(0, N, C)
-        idx[1] = idx[0]
-        r, gamma, lam, beta_c = rng.standard_normal(), rng.uniform(0.5, 1), rng.uniform(0, 1), rng.uniform(0, 0.5)
-        v2, e2 = v.copy(), e.copy()
-        d1 = td_lambda_update(v, e, idx, idx_next, r, gamma, lam, beta_c, terminal)
-        d2 = td_lambda_update_reference(v2, e2, idx, idx_next, r, gamma, lam, beta_c, terminal)
-        assert d1 == pytest.approx(d2, rel=1e-13, abs=1e-14)
-        np.testing.assert_allclose(e, e2, rtol=1e-15)
-        np.testing.assert_allclose(v, v2, rtol=1e-13, atol=1e-14)
+from kac_gym.agents.kernels.td_critic import td_lambda_update
 
 
 def test_one_step_by_hand():
