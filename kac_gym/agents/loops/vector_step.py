@@ -135,6 +135,9 @@ def learn_step_vector_kernel(kind: int):
 
 @functools.lru_cache(maxsize=None)
 def _learn_step_vector_kernel(kind: CriticKind):
+    # The twin of step._learn_step_kernel, not one factory closing over the step function: numba does
+    # not disk-cache a closure over a dispatcher (measured: a miss in every new process), and these
+    # kernels must load from the cache.
     kind_value = int(kind)
 
     def learn_step_vector_packed(next_obs, reward, terminal, v, P, p_diag, trace, support, stats, work, w, cells,
