@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from kac_gym.agents.kernels.traces import trace_support
+from kac_gym.agents.kernels.traces import support_cells, trace_support
 
 from kac_gym.agents.kernels.kalman_critic import diagonal_kalman_td_update, kalman_td_update
 from kac_gym.agents.kernels.kalman_lambda_critic import (
@@ -76,18 +76,21 @@ def test_lambda_zero_is_the_papers_kac(full):
 
 
 def test_sparse_diagonal_step_equals_the_dense_loops_bit_for_bit():
-    """The support-list kernel does the dense loops' arithmetic (ascending order, zeros skipped) exactly."""
+    """The support-set kernel does the dense loops' arithmetic (ascending order, zeros skipped) exactly.
+
+    N = 150: three words of the bit set, the last one partial, bits 0 and 63 of each reached.
+    """
     rng = np.random.default_rng(11)
-    N, C = 64, 4
+    N, C = 150, 4
     v1, p1 = rng.standard_normal(N), np.full(N, 0.5)
     e1 = np.zeros(N)
     v2, p2, e2 = v1.copy(), p1.copy(), e1.copy()
     support = trace_support(e1)
     for t in range(3000):
-        idx, idx_next = rng.integers(0, 8 + t % 50, C), rng.integers(0, 8 + t % 50, C)
+        idx, idx_next = rng.integers(0, 8 + t % 143, C), rng.integers(0, 8 + t % 143, C)
         r, term = rng.standard_normal(), rng.random() < 0.01
         d1 = diagonal_kalman_lambda_td_update(v1, p1, e1, support, idx, idx_next, r, 0.9, 0.5, 0.0, term)
-        # the dense loops of the kernel before the support list
+        # the dense loops of the kernel before the support set
         d2 = r + (0.0 if term else 0.9 * v2[idx_next].sum()) - v2[idx].sum()
         for i in range(N):
             x = e2[i] * 0.45
@@ -110,7 +113,11 @@ def test_sparse_diagonal_step_equals_the_dense_loops_bit_for_bit():
         assert d1 == d2
         if term:
             e1[:] = e2[:] = 0.0
-            support[0] = 0
+            support[:] = 0
+        # the bit set holds every nonzero entry and no cell that is neither nonzero nor active
+        cells = set(support_cells(support).tolist())
+        assert set(np.flatnonzero(e1).tolist()) <= cells <= set(np.flatnonzero(e1).tolist()) | set(idx) | set(idx_next)
+        assert not support[support.shape[0] // 2:].any()  # the touched-cells scratch is left empty
     np.testing.assert_array_equal(v1, v2)
     np.testing.assert_array_equal(p1, p2)
     np.testing.assert_array_equal(e1, e2)

@@ -22,7 +22,7 @@ KERNEL_MODULES = [actor, cmac, kalman_critic, kalman_lambda_critic, residual_td_
                   sparse_dphi, td_critic, td_error, traces]
 #: kernels that are pieces of another kernel's equation (tested through it) or plain arithmetic
 HELPERS = {"clip_scalar", "env_action", "cmac_address_constant", "cmac_tile_codes", "cmac_cells_from_codes",
-           "diagonal_kalman_entry"}
+           "diagonal_kalman_entry", "clear_support"}
 #: scratch arguments, whose contents after a call are not part of the result
 SCRATCH = {"work", "gain"}
 
@@ -135,7 +135,7 @@ def case_diagonal_kalman_lambda_td_update(rng):
 def case_sparse_dphi_trace_step(rng):
     idx, nxt, _, term = _transition(rng)
     e, support = _sparse_trace(rng)
-    return (e, support, idx, nxt, 0.9, 0.8, term), 0.0
+    return (e, support, idx, nxt, 0.9, 0.8, term, rng.random(N) + 0.1, 1.0), 0.0
 
 
 def case_rls_td_update(rng):

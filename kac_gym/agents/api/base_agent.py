@@ -372,7 +372,7 @@ class BaseAgent:
     def _start_trial(self) -> None:
         if CriticKind(self.critic_kind).has_trace:  # the eligibility trace restarts with every trial
             self.trace[:] = 0.0
-            self._support[0] = 0
+            self._support[:] = 0
 
     def learn(self, total_timesteps: int, callback=None, log_interval: int | None = 4,
               tb_log_name: str = "run", reset_num_timesteps: bool = True, progress_bar: bool = False):
@@ -564,7 +564,7 @@ class BaseAgent:
     def _critic_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(P, p_diag, trace, support)`` of the step body (1-element placeholders where unused).
 
-        ``support`` lists the nonzero entries of the trace (``traces.trace_support``),
+        ``support`` is the bit set of the trace's nonzero entries (``traces.trace_support``),
         rebuilt from the trace here: the trace may have been set or loaded since.
         """
         self._support = trace_support(self.trace)

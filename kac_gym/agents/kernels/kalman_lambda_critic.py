@@ -22,7 +22,7 @@ collapsing to 0 (a step size that never vanishes).
 Two kernels: ``kalman_lambda_td_update`` (full N x N covariance, O(N^2) per
 step, the trace is dense) and ``diagonal_kalman_lambda_td_update`` (only
 diag(P) = ``p_diag``, O(m) per step for the m nonzero entries of the trace,
-kept in a support list). The update given
+kept in a support bit set). The update given
 ``P e`` is KAC's (:func:`~kac_gym.agents.kernels.kalman_critic.symmetric_kalman_update`,
 :func:`~kac_gym.agents.kernels.kalman_critic.diagonal_kalman_entry`), the trace the
 dphi trace of :mod:`kac_gym.agents.kernels.traces`. Both work in place and never
@@ -32,6 +32,7 @@ allocate; each has a readable dense NumPy twin ``*_reference``.
 from __future__ import annotations
 
 import numpy as np
+from numba.cpython.unsafe.numbers import trailing_zeros
 
 from kac_gym.agents.kernels.kalman_critic import (diagonal_kalman_entry, symmetric_kalman_update,
                                           symmetric_kalman_update_reference)
@@ -80,27 +81,27 @@ def diagonal_kalman_lambda_td_update(v, p_diag, trace, support, idx, idx_next, r
                                      terminal):
     """One KAC(lambda) step with a diagonal covariance ``diag(p_diag)``, in place.
 
-    ``support`` lists the nonzero entries of the trace (int64[N + 1], see
-    :mod:`kac_gym.agents.kernels.traces`; updated): the step costs O(m) for m of
-    them, plus O(N) when ``q > 0``. The sums run over the entries in
-    ascending order, so the result is that of the dense loops over all N
-    bit for bit. Returns delta (before the update).
+    ``support`` is the bit set of the trace's nonzero entries (int64[2 W], see
+    :mod:`kac_gym.agents.kernels.traces`; updated): the step costs O(m + N / 64)
+    for m of them, plus O(N) when ``q > 0``, in two passes over the support
+    (the trace step with S, then v and P). S sums the entries in ascending
+    order, so the result is that of the dense loops over all N bit for bit.
+    Returns delta (before the update).
     """
     delta = td_error(v, idx, idx_next, reward, gamma, terminal)
-    sparse_dphi_trace_step(trace, support, idx, idx_next, gamma, lam, terminal)
-    m = support[0]
-    denom = 1.0
-    for t in range(1, m + 1):
-        ei = trace[support[t]]
-        if ei != 0.0:
-            denom += p_diag[support[t]] * ei * ei
+    # the trace step and S = 1 + e' diag(P) e in one pass over the support
+    denom = sparse_dphi_trace_step(trace, support, idx, idx_next, gamma, lam, terminal, p_diag, 1.0)
     step = delta / denom
     inv = 1.0 / denom
-    for t in range(1, m + 1):
-        i = support[t]
-        ei = trace[i]
-        if ei != 0.0:
-            diagonal_kalman_entry(v, p_diag, i, ei, step, inv)
+    W = support.shape[0] // 2
+    for wi in range(W):
+        word = support[wi]
+        while word != 0:
+            i = wi * 64 + trailing_zeros(word)
+            word &= word - 1
+            ei = trace[i]
+            if ei != 0.0:
+                diagonal_kalman_entry(v, p_diag, i, ei, step, inv)
     if q != 0.0:
         for i in range(v.shape[0]):
             p_diag[i] += q
@@ -126,7 +127,7 @@ def diagonal_kalman_lambda_td_update_reference(v, p_diag, trace, support, idx, i
                                                terminal) -> float:
     """Dense twin of ``diagonal_kalman_lambda_td_update`` (the support as its trace step's twin keeps it)."""
     delta = td_error_reference(v, idx, idx_next, reward, gamma, terminal)
-    sparse_dphi_trace_step_reference(trace, support, idx, idx_next, gamma, lam, terminal)
+    sparse_dphi_trace_step_reference(trace, support, idx, idx_next, gamma, lam, terminal, p_diag, 1.0)
     S = 1.0 + np.sum(p_diag * trace**2)
     v += p_diag * trace * delta / S
     p_diag -= (p_diag * trace) ** 2 / S

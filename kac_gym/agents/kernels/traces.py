@@ -13,11 +13,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from numba.cpython.unsafe.numbers import trailing_zeros
+
 from kac_gym.jit import kernel
 
 __all__ = ["TRACE_FLOOR", "decay_trace", "decay_trace_reference", "dphi_trace_step",
            "dphi_trace_step_reference", "phi_trace_step", "phi_trace_step_reference",
-           "sparse_dphi_trace_step", "sparse_dphi_trace_step_reference", "trace_support"]
+           "sparse_dphi_trace_step", "sparse_dphi_trace_step_reference", "support_cells", "support_words",
+           "clear_support", "trace_support"]
 
 #: traces that decay below this are set to 0: a geometric decay of an unvisited
 #: cell's trace otherwise ends in subnormal floats (about 16x slower arithmetic,
@@ -74,76 +77,111 @@ def dphi_trace_step_reference(e, idx, idx_next, gamma, lam, terminal) -> None:
 
 # ----------------------------------------------------------------------------- the dphi trace on its support
 # A trace decays geometrically, so only the cells visited in the last
-# ~log(TRACE_FLOOR) / log(gamma lambda) steps are nonzero (a few hundred of
-# the thousands of a tile coder's cells). ``support`` (int64[N + 1]) lists
-# them: ``support[0] = m`` and ``support[1..m]`` the indices, ascending, of
-# every nonzero entry (and possibly of entries that are exactly 0). Loops
-# over the support in that order do the arithmetic of loops over all N
-# entries that skip the zeros, bit for bit, at O(m) instead of O(N).
+# ~log(TRACE_FLOOR) / log(gamma lambda) steps are nonzero (on the acrobot
+# preset about half of 4096 cells). ``support`` (int64[2 W], W = ceil(N / 64),
+# :func:`trace_support`) is a bit set: bit i of words 0..W-1 is set for every
+# nonzero entry i (and possibly for entries that are exactly 0); words W..2W-1
+# are scratch, zero between calls (the cells an update has already
+# decayed). Loops over the set bits run in ascending order of i, so they do
+# the arithmetic of loops over all N entries that skip the zeros, bit for
+# bit, at O(m + N / 64) instead of O(N); a cell joins in O(1).
+
+
+def support_words(n: int) -> int:
+    """W, the words of the bit set of an N-entry trace (``support`` has 2 W)."""
+    return (n + 63) // 64
 
 
 @kernel
-def _insert_sorted(support, cell):
-    """Add ``cell`` to the sorted support list (nothing if it is there)."""
-    m = support[0]
-    lo = 1
-    hi = m + 1
-    while lo < hi:  # first position whose index is >= cell
-        mid = (lo + hi) // 2
-        if support[mid] < cell:
-            lo = mid + 1
-        else:
-            hi = mid
-    if lo <= m and support[lo] == cell:
-        return
-    for t in range(m, lo - 1, -1):
-        support[t + 1] = support[t]
-    support[lo] = cell
-    support[0] = m + 1
-
-
-@kernel
-def sparse_dphi_trace_step(e, support, idx, idx_next, gamma, lam, terminal):
-    """:func:`dphi_trace_step` on the support of ``e`` (updated: flushed entries leave, active cells join)."""
-    decay = gamma * lam
-    m = support[0]
-    kept = 0
-    for t in range(1, m + 1):
-        i = support[t]
+def _touch(e, support, W, i, decay):
+    """First touch of cell ``i`` in an update: decay it (``decay_trace``'s rule), mark it in and touched."""
+    word = i >> 6
+    bit = np.int64(1) << (i & 63)
+    if (support[W + word] & bit) == 0:
+        support[W + word] |= bit
+        support[word] |= bit
         x = e[i] * decay
-        x = x if abs(x) >= TRACE_FLOOR else 0.0
-        e[i] = x
-        if x != 0.0:
-            kept += 1
-            support[kept] = i
-    support[0] = kept
+        e[i] = x if abs(x) >= TRACE_FLOOR else 0.0
+
+
+@kernel
+def sparse_dphi_trace_step(e, support, idx, idx_next, gamma, lam, terminal, weight, start):
+    """:func:`dphi_trace_step` on the support of ``e`` (updated); returns start + sum_i weight_i e_i^2 of the new e.
+
+    The sum adds the nonzero entries to ``start`` one at a time in ascending
+    order of i (diagonal KAC(lambda)'s innovation variance
+    ``S = 1 + e' diag(P) e``: ``weight = diag(P)``, ``start = 1``, computed in
+    the same pass). The active cells are decayed first and marked
+    (each cell's own arithmetic is the dense step's: decay, +1 per
+    occurrence in ``idx``, -gamma per occurrence in ``idx_next``), then one
+    pass over the set bits decays the others, drops flushed ones and sums.
+    """
+    decay = gamma * lam
+    W = support.shape[0] // 2
     for k in range(idx.shape[0]):
+        _touch(e, support, W, idx[k], decay)
         e[idx[k]] += 1.0
-        _insert_sorted(support, idx[k])
     if not terminal:
         for k in range(idx_next.shape[0]):
+            _touch(e, support, W, idx_next[k], decay)
             e[idx_next[k]] -= gamma
-            _insert_sorted(support, idx_next[k])
+    total = start
+    for wi in range(W):
+        word = support[wi]
+        touched = support[W + wi]
+        support[W + wi] = 0
+        while word != 0:
+            low = word & -word
+            i = wi * 64 + trailing_zeros(word)
+            word ^= low
+            if (touched & low) == 0:
+                x = e[i] * decay
+                x = x if abs(x) >= TRACE_FLOOR else 0.0
+                e[i] = x
+                if x == 0.0:
+                    support[wi] ^= low
+                    continue
+            ei = e[i]
+            if ei != 0.0:
+                total += weight[i] * ei * ei
+    return total
 
 
 def trace_support(e: np.ndarray) -> np.ndarray:
-    """The support list (int64[N + 1]) of a trace: its nonzero entries, ascending."""
-    support = np.zeros(e.shape[0] + 1, dtype=np.int64)
-    nonzero = np.flatnonzero(e)
-    support[0] = nonzero.size
-    support[1: nonzero.size + 1] = nonzero
-    return support
+    """The support bit set (int64[2 W], :func:`support_words`) of a trace: its nonzero entries."""
+    W = support_words(e.shape[0])
+    bits = np.zeros(64 * W, dtype=np.uint64)
+    bits[: e.shape[0]] = e != 0.0
+    words = np.bitwise_or.reduce(bits.reshape(W, 64) << np.arange(64, dtype=np.uint64), axis=1)
+    return np.concatenate([words.view(np.int64), np.zeros(W, dtype=np.int64)])
 
 
-def sparse_dphi_trace_step_reference(e, support, idx, idx_next, gamma, lam, terminal) -> None:
+def support_cells(support: np.ndarray) -> np.ndarray:
+    """The cells, ascending, whose bits are set in a support bit set."""
+    words = support[: support.shape[0] // 2].view(np.uint64)
+    return np.flatnonzero((words[:, None] >> np.arange(64, dtype=np.uint64)) & np.uint64(1))
+
+
+@kernel
+def clear_support(support):
+    """Empty the support (a trace reset to 0)."""
+    for k in range(support.shape[0]):
+        support[k] = 0
+
+
+def sparse_dphi_trace_step_reference(e, support, idx, idx_next, gamma, lam, terminal, weight, start) -> float:
     """Twin of :func:`sparse_dphi_trace_step`: the dense step; the support of what decay kept plus the active cells."""
-    old = support[1: support[0] + 1].copy()
+    old = support_cells(support)
     decay_trace_reference(e, gamma * lam)
-    cells = set(old[e[old] != 0.0].tolist()) | set(np.asarray(idx).tolist())
+    keep = np.zeros(e.shape[0], dtype=bool)
+    keep[old[e[old] != 0.0]] = True
+    keep[np.asarray(idx)] = True
     np.add.at(e, idx, 1.0)
     if not terminal:
         np.add.at(e, idx_next, -gamma)
-        cells |= set(np.asarray(idx_next).tolist())
-    support[:] = 0
-    support[0] = len(cells)
-    support[1: len(cells) + 1] = sorted(cells)
+        keep[np.asarray(idx_next)] = True
+    support[:] = trace_support(np.where(keep, 1.0, 0.0))
+    total = start
+    for i in np.flatnonzero(e):  # ascending, one addition at a time: the kernel's order
+        total += weight[i] * e[i] * e[i]
+    return total

@@ -25,6 +25,7 @@ from kac_gym.agents.kernels.actor import act, env_action
 from kac_gym.agents.loops.step import (FP_A_HIGH, FP_A_LOW, FP_ACTION_SCALE, FP_CLIP_AWARE, FP_K1, FP_K2,
                                        FP_SIGMA_IS_VARIANCE, IP_ADDR_CONST_A, IP_ADDR_CONST_C, IP_M, IP_N_A, IP_N_C, learn_step,
                                        specialized, unpack_hyper)
+from kac_gym.agents.kernels.traces import clear_support
 from kac_gym.agents.kernels.cmac import HASHING_MODES, cmac_active_cells_pair
 from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.envs.acrobot_dynamics import acrobot_step
@@ -239,7 +240,7 @@ def _run_trials_kernel(env_kind: int, kind: CriticKind, mode: int, random_action
             if has_trace:
                 for i in range(trace.shape[0]):
                     trace[i] = 0.0
-                support[0] = 0
+                clear_support(support)
             _observe(state, obs)
             if learning:
                 cmac_active_cells_pair(obs, low, high, offsets, M, N_a, N_c, address_mode, addr_const_a, addr_const_c,
