@@ -1,7 +1,7 @@
 """What a step of KAC(lambda) (diagonal P) costs on the acrobot: tilings and traces, measured in one run.
 
 The acrobot preset of KACAgent (32 tilings, lambda 0.9, diagonal P, 4096
-hashed cells) runs at a fifth of the paper step's speed in ``kac-bench
+hashed cells) runs far below the paper step's speed in ``kac-bench
 throughput``. Each row here changes one setting of the preset and times
 ``learn_trials`` (300k env steps, best of 3, after a warm-up call), the rows
 interleaved round by round so that the machine's drift hits all of them:
@@ -17,8 +17,10 @@ import warnings
 
 import numpy as np
 
-ROWS = {"preset (32 tilings, lambda 0.9)": {}, "lambda 0": {"lam": 0.0}, "lambda 0.5": {"lam": 0.5},
-        "8 tilings": {"n_tilings": 8}, "8 tilings, lambda 0": {"n_tilings": 8, "lam": 0.0}}
+ROWS = {"preset (32 tilings, lambda 0.9)": {}, "lambda 0.5": {"lam": 0.5},
+        "lambda 0.001 (trace ~ one step's cells)": {"lam": 1e-3},
+        "lambda 0 (diagonal KAC, no trace)": {"lam": 0.0},
+        "8 tilings": {"n_tilings": 8}, "8 tilings, lambda 0.001": {"n_tilings": 8, "lam": 1e-3}}
 
 
 def steps_per_second(kwargs: dict, steps: int = 300_000) -> tuple[float, int]:
@@ -38,12 +40,15 @@ def main() -> int:
     args = parser.parse_args()
     warnings.simplefilter("ignore")
     best = {name: 0.0 for name in ROWS}
+    support = {}
     for _ in range(args.rounds):
         for name, kwargs in ROWS.items():
-            best[name] = max(best[name], steps_per_second(kwargs)[0])
+            rate, support[name] = steps_per_second(kwargs)
+            best[name] = max(best[name], rate)
     base = best[next(iter(ROWS))]
+    print(f"{'setting':42s} {'steps/s':>12s}  {'vs preset':>9s}  trace nonzeros at the end")
     for name, rate in best.items():
-        print(f"{name:34s} {rate:>12,.0f} steps/s  x{rate / base:.2f}")
+        print(f"{name:42s} {rate:>12,.0f}  x{rate / base:<8.2f}  {support[name]}")
     return 0
 
 

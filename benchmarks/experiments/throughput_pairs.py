@@ -11,6 +11,10 @@ per tree and row (as ``timeit``) and the median of the per-round ratios.
     git worktree add --detach /tmp/base 31e462f
     python benchmarks/experiments/throughput_pairs.py /tmp/base . --rounds 6 \\
         --out benchmarks/results/throughput_pairs/pairs.csv
+
+``--rows acrobot`` times KACAgent's acrobot preset instead (``compiled-acrobot``:
+``learn_trials``, ``gym-acrobot``: ``learn()``), the rows of the trace's support set
+(``benchmarks/results/throughput_pairs/acrobot_kac_lambda.csv``).
 """
 
 from __future__ import annotations
@@ -22,8 +26,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-ROWS = [("compiled", "kac", 1_000_000), ("compiled", "fast-ahc", 500_000), ("compiled", "ac", 1_000_000),
-        ("gym", "kac", 20_000), ("gym", "ac", 20_000)]
+#: ``--rows``: the cart-pole's paper steps (the restructure check), or KACAgent's acrobot preset
+#: (KAC(lambda), diagonal P, 32 tilings: the trace's support set)
+ROW_SETS = {
+    "cartpole": [("compiled", "kac", 1_000_000), ("compiled", "fast-ahc", 500_000), ("compiled", "ac", 1_000_000),
+                 ("gym", "kac", 20_000), ("gym", "ac", 20_000)],
+    "acrobot": [("compiled-acrobot", "kac", 300_000), ("gym-acrobot", "kac", 20_000)],
+}
 
 TIMED = """
 import sys, time, warnings
@@ -32,9 +41,9 @@ path, algo, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
 from kac_gym import KACAgent, FastAHCAgent, ACAgent
 cls = {"kac": KACAgent, "fast-ahc": FastAHCAgent, "ac": ACAgent}[algo]
 def run(n):
-    agent = cls("KACCartPole-v0", seed=0)
+    agent = cls("KACAcrobot-v0" if path.endswith("-acrobot") else "KACCartPole-v0", seed=0)
     t = time.perf_counter()
-    if path == "compiled":
+    if path.startswith("compiled"):
         agent.learn_trials(10**6, stop_on_success=False, record_trajectory=False, total_timesteps=n)
     else:
         agent.learn(n)
@@ -55,11 +64,13 @@ def main() -> int:
     parser.add_argument("base", type=Path)
     parser.add_argument("head", type=Path)
     parser.add_argument("--rounds", type=int, default=6)
+    parser.add_argument("--rows", choices=sorted(ROW_SETS), default="cartpole")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
+    rows = ROW_SETS[args.rows]
     records = []
     for r in range(1, args.rounds + 1):
-        for path, algo, n in ROWS:
+        for path, algo, n in rows:
             for name, tree in (("base", args.base), ("head", args.head)):
                 records.append({"round": r, "tree": name, "path": path, "algo": algo,
                                 "steps_per_s": steps_per_second(tree.resolve(), path, algo, n)})
@@ -68,20 +79,20 @@ def main() -> int:
         writer = csv.DictWriter(fh, fieldnames=list(records[0]))
         writer.writeheader()
         writer.writerows(records)
-    report(records)
+    report(records, rows)
     return 0
 
 
-def report(records) -> None:
+def report(records, rows) -> None:
     """Best of the rounds per tree and row, their ratio, and the median per-round ratio head / base."""
-    for path, algo, _ in ROWS:
+    for path, algo, _ in rows:
         mine = [x for x in records if x["path"] == path and x["algo"] == algo]
         best = {t: max(x["steps_per_s"] for x in mine if x["tree"] == t) for t in ("base", "head")}
         by_round = {}
         for x in mine:
             by_round.setdefault(x["round"], {})[x["tree"]] = x["steps_per_s"]
         ratios = [d["head"] / d["base"] for d in by_round.values() if len(d) == 2]
-        print(f"{path:8s} {algo:8s} best base {best['base']:>12,.0f}  head {best['head']:>12,.0f}  "
+        print(f"{path:16s} {algo:8s} best base {best['base']:>12,.0f}  head {best['head']:>12,.0f}  "
               f"ratio {best['head'] / best['base']:.3f}  median paired {statistics.median(ratios):.3f}")
 
 
