@@ -18,7 +18,7 @@ import warnings
 import numpy as np
 
 ROWS = {"preset (32 tilings, lambda 0.9)": {}, "lambda 0.5": {"lam": 0.5},
-        "lambda 0.001 (trace ~ one step's cells)": {"lam": 1e-3},
+        "lambda 0.001 (trace <= 7 steps' cells)": {"lam": 1e-3},
         "lambda 0 (diagonal KAC, no trace)": {"lam": 0.0},
         "8 tilings": {"n_tilings": 8}, "8 tilings, lambda 0.001": {"n_tilings": 8, "lam": 1e-3}}
 
