@@ -6,11 +6,11 @@ runs). Each row runs ``learn_trials`` for ``--steps`` env steps and for 0
 steps (the same imports, construction and warm-up call) under callgrind, and
 reports the differences divided by ``--steps``: instructions, and the
 mispredicted branches of callgrind's branch-predictor model
-(``--branch-sim=yes``; a model, not the CPU's own predictor). Under valgrind numba sees
-another CPU and compiles again (about 30 G instructions): a first run under
-valgrind fills that cache before anything is counted, and each count is the
-smaller of two runs. ``--tree``
-times another source tree (``git worktree add --detach /tmp/base <commit>``):
+(``--branch-sim=yes``; a model, not the CPU's own predictor). Under valgrind
+numba sees another CPU and compiles again (about 30 G instructions): a first
+run under valgrind fills that cache before anything is counted, and each
+count is the smaller of two runs. ``--tree`` counts another source tree
+(``git worktree add --detach /tmp/base <commit>``):
 
     python benchmarks/experiments/acrobot_step_instructions.py [--steps 20000] [--tree .] [--rows preset]
 
