@@ -113,6 +113,12 @@ def case_symmetric_kalman_update(rng):
             np.zeros(N)), 1e-12
 
 
+def case_kalman_covariance_update(rng):
+    P = _spd(rng, N)
+    h = rng.standard_normal(N)
+    return (P, P @ h, 1.0 + float(h @ P @ h), float(rng.choice([0.0, 1e-3])), np.zeros(N)), 1e-12
+
+
 def case_kalman_lambda_td_update(rng):
     idx, nxt, r, term = _transition(rng)
     return (rng.standard_normal(N), _spd(rng, N), _trace(rng), idx, nxt, r, 0.9, float(rng.choice([0.0, 0.8])), 1e-3, term,

@@ -57,6 +57,8 @@ from kac_gym.jit import kernel
 
 __all__ = [
     "diagonal_kalman_entry",
+    "kalman_covariance_update",
+    "kalman_covariance_update_reference",
     "diagonal_kalman_td_update",
     "diagonal_kalman_td_update_reference",
     "kalman_td_update",
@@ -67,24 +69,17 @@ __all__ = [
 
 
 @kernel
-def symmetric_kalman_update(v, P, Ph, quad, delta, q, gain):
-    """(7)-(9) given ``Ph = P h`` and ``quad = h' P h`` of an observation row h, in place on ``v`` and ``P``.
+def kalman_covariance_update(P, Ph, denom, q, gain):
+    """(9) given ``Ph = P h`` and ``denom = S = 1 + h' P h``, in place on ``P``.
 
-        S = 1 + quad,   v = v + Ph delta / S,   P = P - k k' + q I,   k = Ph / sqrt(S)
+        P = P - k k' + q I,   k = Ph / sqrt(S)
 
-    (R = 1; q: process noise, 0 for KAC). The same k on both sides keeps P
-    bit-for-bit symmetric. Multiplies by ``delta / S`` and ``1 / sqrt(S)``
-    (two divisions per step instead of 2N). ``P`` may be float64[N, L] with
-    zero columns N..L-1 (padded rows, see :func:`kalman_td_update`), ``Ph``
-    and ``gain`` (scratch) then have length >= L.
+    The same k on both sides keeps P bit-for-bit symmetric. ``P`` may be
+    float64[N, L] with zero columns N..L-1 (padded rows, see
+    :func:`kalman_td_update`); ``Ph`` and ``gain`` (scratch) then have length >= L.
     """
-    N = v.shape[0]
+    N = P.shape[0]
     L = P.shape[1]
-    denom = 1.0 + quad
-    # (7)-(8) v = v + K delta, K = P h / S: v += Ph (delta / S)
-    step = delta / denom
-    for i in range(N):
-        v[i] += Ph[i] * step
     # (9) P = P - (P h)(P h)' / S = P - k k'
     scale = 1.0 / math.sqrt(denom)
     for i in range(L):
@@ -96,6 +91,25 @@ def symmetric_kalman_update(v, P, Ph, quad, delta, q, gain):
     if q != 0.0:
         for i in range(N):
             P[i, i] += q
+
+
+@kernel
+def symmetric_kalman_update(v, P, Ph, quad, delta, q, gain):
+    """(7)-(9) given ``Ph = P h`` and ``quad = h' P h`` of an observation row h, in place on ``v`` and ``P``.
+
+        S = 1 + quad,   v = v + Ph delta / S,   P = P - k k' + q I,   k = Ph / sqrt(S)
+
+    (R = 1; q: process noise, 0 for KAC). Multiplies by ``delta / S`` and
+    ``1 / sqrt(S)`` (two divisions per step instead of 2N); the covariance
+    part is :func:`kalman_covariance_update`.
+    """
+    N = v.shape[0]
+    denom = 1.0 + quad
+    # (7)-(8) v = v + K delta, K = P h / S: v += Ph (delta / S)
+    step = delta / denom
+    for i in range(N):
+        v[i] += Ph[i] * step
+    kalman_covariance_update(P, Ph, denom, q, gain)
 
 
 @kernel
@@ -211,10 +225,16 @@ def kalman_td_update_reference(v, P, idx, idx_next, reward, gamma, terminal, wor
 def symmetric_kalman_update_reference(v, P, Ph, quad, delta, q, gain=None) -> None:
     """Dense twin of ``symmetric_kalman_update`` (on the N x N block; ``gain`` unused)."""
     N = v.shape[0]
-    Ph = Ph[:N]
     S = 1.0 + quad
-    v += Ph * delta / S
-    P[:, :N] -= np.outer(Ph, Ph) / S
+    v += Ph[:N] * delta / S
+    kalman_covariance_update_reference(P, Ph, S, q)
+
+
+def kalman_covariance_update_reference(P, Ph, denom, q, gain=None) -> None:
+    """Dense twin of ``kalman_covariance_update`` (on the N x N block; ``gain`` unused)."""
+    N = P.shape[0]
+    Ph = Ph[:N]
+    P[:, :N] -= np.outer(Ph, Ph) / denom
     P[:, :N] += q * np.eye(N)
 
 
