@@ -14,11 +14,11 @@ import inspect
 import numpy as np
 import pytest
 
-from kac_gym.agents.kernels import (actor, cmac, kalman_critic, kalman_lambda_critic, residual_td_critic,
-                                    rls_td_critic, sparse_dphi, td_critic, td_error, traces)
+from kac_gym.agents.kernels import (actor, cmac, fixed_point_kalman_critic, kalman_critic, kalman_lambda_critic,
+                                    residual_td_critic, rls_td_critic, sparse_dphi, td_critic, td_error, traces)
 
 N, C = 24, 4
-KERNEL_MODULES = [actor, cmac, kalman_critic, kalman_lambda_critic, residual_td_critic, rls_td_critic,
+KERNEL_MODULES = [actor, cmac, fixed_point_kalman_critic, kalman_critic, kalman_lambda_critic, residual_td_critic, rls_td_critic,
                   sparse_dphi, td_critic, td_error, traces]
 #: kernels that are pieces of another kernel's equation (tested through it) or plain arithmetic
 HELPERS = {"clip_scalar", "env_action", "cmac_address_constant", "cmac_tile_codes", "cmac_cells_from_codes",
@@ -136,6 +136,22 @@ def case_diagonal_kalman_lambda_td_update(rng):
     e, support = _sparse_trace(rng)
     return (rng.standard_normal(N), rng.random(N) + 0.1, e, support, idx, nxt, r, 0.9, float(rng.choice([0.0, 0.8])),
             float(rng.choice([0.0, 1e-3])), term), 1e-12
+
+
+def case_fixed_point_kalman_update(rng):
+    idx, nxt, r, term = _transition(rng)
+    lam = float(rng.choice([0.0, 0.8]))
+    P = np.zeros((N, N + 8))  # rows padded, as in the fused loop
+    P[:, :N] = _spd(rng, N)
+    return (rng.standard_normal(N), P, _trace(rng), idx, nxt, r, 0.9, lam, float(rng.choice([0.0, 1e-3])), term,
+            np.zeros(2 * (N + 8))), 1e-12
+
+
+def case_diagonal_fixed_point_kalman_update(rng):
+    idx, nxt, r, term = _transition(rng)
+    e, support = _sparse_trace(rng)
+    return (rng.standard_normal(N), rng.random(N) + 0.1, e, support, idx, nxt, r, 0.9, float(rng.choice([0.0, 0.8])),
+            float(rng.choice([0.0, 1e-3])), term, np.zeros(2 * N)), 1e-12
 
 
 def case_sparse_dphi_trace_step(rng):

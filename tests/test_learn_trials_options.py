@@ -25,7 +25,14 @@ CRITICS = [
     (KACAgent, {"lam": 0.9, "process_noise": 1e-4}, CriticKind.KALMAN_LAMBDA),
     (KACAgent, {"lam": 0.9, "covariance": "diagonal", "process_noise": 1e-4}, CriticKind.DIAGONAL_KALMAN_LAMBDA),
     (ACAgent, {"objective": "residual"}, CriticKind.RESIDUAL_TD),
+    (KACAgent, {"objective": "fixed_point"}, CriticKind.FIXED_POINT_KALMAN),
+    (KACAgent, {"objective": "fixed_point", "lam": 0.9, "process_noise": 1e-4}, CriticKind.FIXED_POINT_KALMAN),
+    (KACAgent, {"objective": "fixed_point", "covariance": "diagonal"}, CriticKind.DIAGONAL_FIXED_POINT_KALMAN),
+    (KACAgent, {"objective": "fixed_point", "lam": 0.9, "covariance": "diagonal", "process_noise": 1e-4},
+     CriticKind.DIAGONAL_FIXED_POINT_KALMAN),
 ]
+#: test ids: the kind, and lambda where a kind runs with and without a trace
+CRITIC_IDS = [k.label + ("_lambda" if kw.get("lam") and "fixed_point" in k.label else "") for _, kw, k in CRITICS]
 #: CMAC addresses and sizes beyond the paper's printed one
 ADDRESSES = [
     {},  # the paper's printed address
@@ -60,7 +67,7 @@ def _pair(cls, env_id, kwargs):
 
 
 @pytest.mark.parametrize("env_id", ENVS)
-@pytest.mark.parametrize("cls, kwargs, kind", CRITICS, ids=[k.label for _, _, k in CRITICS])
+@pytest.mark.parametrize("cls, kwargs, kind", CRITICS, ids=CRITIC_IDS)
 @pytest.mark.parametrize("options", [{}, GENERIC], ids=["paper_options", "generic_options"])
 def test_learn_trials_equals_learn_for_every_critic_kind(env_id, cls, kwargs, kind, options):
     gymnasium_path, fused = _pair(cls, env_id, {**kwargs, **options})

@@ -13,7 +13,7 @@ from kac_gym.agents.api.ac import ACAgent
 from kac_gym.agents.api.base_agent import BaseAgent, TrialsResult
 from kac_gym.agents.api.controls import FrozenAgent, RandomAgent
 from kac_gym.agents.api.fast_ahc import FastAHCAgent
-from kac_gym.agents.api.kac import KACAgent
+from kac_gym.agents.api.kac import KACAgent, KACFixedPointAgent
 from kac_gym.agents.api.serialization import CorruptModelError
 from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.kernels.cmac import CMAC
@@ -33,7 +33,7 @@ for _old, _new in MOVED_MODULES.items():
     sys.modules[f"{__name__}.{_old}"] = importlib.import_module(f"{__name__}.{_new}")
 
 #: benchmark names of the agents
-ALGOS = {"kac": KACAgent, "fast-ahc": FastAHCAgent, "ac": ACAgent}
+ALGOS = {"kac": KACAgent, "kac-fp": KACFixedPointAgent, "fast-ahc": FastAHCAgent, "ac": ACAgent}
 #: benchmark names of the no-learning controls (:mod:`kac_gym.agents.api.controls`)
 CONTROLS = {"frozen": FrozenAgent, "random": RandomAgent}
 
@@ -47,4 +47,4 @@ def make_agent(algo: str, env, **kwargs):
 
 
 __all__ = ["ALGOS", "ACAgent", "BaseAgent", "CMAC", "CONTROLS", "CorruptModelError", "CriticKind", "FastAHCAgent",
-           "FrozenAgent", "KACAgent", "RandomAgent", "TrialsResult", "make_agent"]
+           "FrozenAgent", "KACAgent", "KACFixedPointAgent", "RandomAgent", "TrialsResult", "make_agent"]

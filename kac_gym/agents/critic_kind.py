@@ -21,6 +21,8 @@ class CriticKind(enum.IntEnum):
     KALMAN_LAMBDA = 4           #: KAC(lambda), full P
     DIAGONAL_KALMAN_LAMBDA = 5  #: KAC(lambda) with only diag(P)
     RESIDUAL_TD = 6             #: residual-gradient TD(lambda) (AC ``objective="residual"``)
+    FIXED_POINT_KALMAN = 7      #: KAC ``objective="fixed_point"``, full P (Choi & Van Roy's filter, traced)
+    DIAGONAL_FIXED_POINT_KALMAN = 8  #: KAC ``objective="fixed_point"`` with only diag(P)
 
     @classmethod
     def of(cls, value) -> "CriticKind":
@@ -38,17 +40,19 @@ class CriticKind(enum.IntEnum):
     @property
     def full_covariance(self) -> bool:
         """Whether the critic keeps an N x N matrix ``P`` (KAC's covariance, RLS-TD's inverse correlation)."""
-        return self in (CriticKind.KALMAN, CriticKind.RLS_TD, CriticKind.KALMAN_LAMBDA)
+        return self in (CriticKind.KALMAN, CriticKind.RLS_TD, CriticKind.KALMAN_LAMBDA,
+                        CriticKind.FIXED_POINT_KALMAN)
 
     @property
     def diagonal_covariance(self) -> bool:
         """Whether the critic keeps only diag(P) (``agent.p_diag``)."""
-        return self in (CriticKind.DIAGONAL_KALMAN, CriticKind.DIAGONAL_KALMAN_LAMBDA)
+        return self in (CriticKind.DIAGONAL_KALMAN, CriticKind.DIAGONAL_KALMAN_LAMBDA,
+                        CriticKind.DIAGONAL_FIXED_POINT_KALMAN)
 
     @property
     def padded_rows(self) -> bool:
         """Whether the fused loop pads P's rows to a multiple of 8 (the kernels that sweep whole rows of P)."""
-        return self in (CriticKind.KALMAN, CriticKind.RLS_TD)
+        return self in (CriticKind.KALMAN, CriticKind.RLS_TD, CriticKind.FIXED_POINT_KALMAN)
 
     @property
     def label(self) -> str:

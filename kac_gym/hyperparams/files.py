@@ -29,9 +29,10 @@ from functools import lru_cache
 from pathlib import Path
 
 #: agent class name -> its file (the first class of an agent's MRO that has one is used)
-AGENT_FILES = {"KACAgent": "kac.toml", "FastAHCAgent": "fast_ahc.toml", "ACAgent": "ac.toml"}
+AGENT_FILES = {"KACAgent": "kac.toml", "KACFixedPointAgent": "kac_fp.toml", "FastAHCAgent": "fast_ahc.toml",
+               "ACAgent": "ac.toml"}
 #: benchmark algorithm name -> its file
-ALGO_FILES = {"kac": "kac.toml", "fast-ahc": "fast_ahc.toml", "ac": "ac.toml"}
+ALGO_FILES = {"kac": "kac.toml", "kac-fp": "kac_fp.toml", "fast-ahc": "fast_ahc.toml", "ac": "ac.toml"}
 #: keys about the entry, not passed to the agent
 META_KEYS = ("status", "source")
 STATUSES = ("tuned", "ranges")

@@ -68,6 +68,18 @@ def entry_for(env, agent_cls) -> dict | None:
     return params
 
 
+def per_agent_part(per_agent: dict, agent_cls) -> dict:
+    """The part of a preset's ``per_agent`` table for ``agent_cls``: that of the first class of its MRO there.
+
+    ``KACFixedPointAgent`` takes ``KACAgent``'s part (the same features and
+    trace), unless the table names it.
+    """
+    for cls in agent_cls.__mro__:
+        if cls.__name__ in per_agent:
+            return dict(per_agent[cls.__name__])
+    return {}
+
+
 def env_preset(env, agent_cls, name: str = "default") -> dict:
     """The flat preset ``name`` of ``agent_cls`` on ``env`` (module docstring), before keyword arguments.
 
@@ -76,6 +88,6 @@ def env_preset(env, agent_cls, name: str = "default") -> dict:
     from kac_gym.agents.api.presets import preset_for
 
     preset = preset_for(env, name)
-    per_agent = preset.pop("per_agent", {}).get(agent_cls.__name__, {})
+    per_agent = per_agent_part(preset.pop("per_agent", {}), agent_cls)
     entry = {} if name == "paper" else (entry_for(env, agent_cls) or {})
     return {**preset, **per_agent, **entry}

@@ -54,7 +54,8 @@ def parameter_problems(critic_kind: int, arrays: dict[str, np.ndarray]) -> list[
     if problems:
         return problems
     kind = CriticKind(critic_kind)
-    if kind == CriticKind.KALMAN and "P" in arrays:  # RLS-TD's P is not symmetric in general
+    # KAC's P and fixed-point KAC's are symmetric positive definite; RLS-TD's P is not symmetric in general
+    if kind in (CriticKind.KALMAN, CriticKind.FIXED_POINT_KALMAN) and "P" in arrays:
         problem = covariance_problem(arrays["P"])
         if problem is not None:
             problems.append(("P", problem))

@@ -12,7 +12,7 @@ inlined):
   tiles, :func:`cmacs_share_tiles`), the critic update of the agent's kind
   (:func:`critic_update`: KAC eq. 4-9 full / diagonal, Fast-AHC's
   RLS-TD(lambda), AC's TD(lambda), KAC(lambda) full / diagonal,
-  residual-gradient TD(lambda)), the actor's TD-error scale
+  residual-gradient TD(lambda), fixed-point KAC full / diagonal), the actor's TD-error scale
   (``td_scale_rate``, 0: off) and the actor update (eq. 13, clipping-aware
   with ``clip_aware``).
 
@@ -36,6 +36,8 @@ import numpy as np
 from kac_gym.agents.kernels.actor import act, actor_update, linear_output
 from kac_gym.agents.kernels.cmac import cmac_active_cells, cmac_active_cells_pair, cmac_address_constant
 from kac_gym.agents.critic_kind import CriticKind
+from kac_gym.agents.kernels.fixed_point_kalman_critic import (diagonal_fixed_point_kalman_update,
+                                                              fixed_point_kalman_update)
 from kac_gym.agents.kernels.kalman_critic import diagonal_kalman_td_update, kalman_td_update
 from kac_gym.agents.kernels.kalman_lambda_critic import (diagonal_kalman_lambda_td_update,
                                                  kalman_lambda_td_update)
@@ -53,6 +55,8 @@ _RLS_TD = CriticKind.RLS_TD
 _TD = CriticKind.TD
 _KALMAN_LAMBDA = CriticKind.KALMAN_LAMBDA
 _DIAGONAL_KALMAN_LAMBDA = CriticKind.DIAGONAL_KALMAN_LAMBDA
+_FIXED_POINT_KALMAN = CriticKind.FIXED_POINT_KALMAN
+_DIAGONAL_FIXED_POINT_KALMAN = CriticKind.DIAGONAL_FIXED_POINT_KALMAN
 
 
 @kernel(dispatch=True)
@@ -63,9 +67,10 @@ def critic_update(kind, v, P, p_diag, trace, support, idx_c, idx_next, reward, g
     delta = r + gamma V(s') - V(s), with V(s') = 0 at a terminal (eq. 4).
     ``P``: the N x N matrix of the full-covariance kinds; ``p_diag``: diag(P)
     of the diagonal kinds; ``trace``: the eligibility trace of the traced
-    kinds (``CriticKind.has_trace``), ``support`` the list of its nonzero
-    entries (diagonal KAC(lambda), :mod:`kac_gym.agents.kernels.traces`); ``q``: KAC(lambda)'s process noise;
-    ``critic_lr``: the step size of TD(lambda) / residual TD(lambda). An
+    kinds (``CriticKind.has_trace``), ``support`` the bit set of its nonzero
+    entries (the diagonal traced kinds, :mod:`kac_gym.agents.kernels.traces`);
+    ``q``: the process noise of KAC(lambda) and fixed-point KAC; ``critic_lr``:
+    the step size of TD(lambda) / residual TD(lambda); ``work``: scratch. An
     array a kind does not use is a placeholder.
     """
     if kind == _KALMAN:
@@ -81,6 +86,11 @@ def critic_update(kind, v, P, p_diag, trace, support, idx_c, idx_next, reward, g
     if kind == _DIAGONAL_KALMAN_LAMBDA:
         return diagonal_kalman_lambda_td_update(v, p_diag, trace, support, idx_c, idx_next, reward, gamma, lam,
                                                 q, terminal)
+    if kind == _FIXED_POINT_KALMAN:
+        return fixed_point_kalman_update(v, P, trace, idx_c, idx_next, reward, gamma, lam, q, terminal, work)
+    if kind == _DIAGONAL_FIXED_POINT_KALMAN:
+        return diagonal_fixed_point_kalman_update(v, p_diag, trace, support, idx_c, idx_next, reward, gamma, lam,
+                                                  q, terminal, work)
     return residual_td_lambda_update(v, trace, idx_c, idx_next, reward, gamma, lam, critic_lr, terminal)
 
 

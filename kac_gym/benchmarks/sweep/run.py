@@ -109,17 +109,18 @@ def _full_covariance_cells(cell: Cell, env) -> int | None:
     from kac_gym.agents import ALGOS
     from kac_gym.agents.api.generic_preset import FULL_P_MAX_CELLS
     from kac_gym.agents.api.presets import preset_for
+    from kac_gym.hyperparams.lookup import per_agent_part
 
     if cell.algo in ("ac", "random", "frozen"):  # a step-size critic, no critic, a diagonal P
         return None
     preset = preset_for(env, cell.agent_kwargs.get("preset", "default"))
-    per_agent = preset.pop("per_agent", {}).get(ALGOS[cell.algo].__name__, {})
+    per_agent = per_agent_part(preset.pop("per_agent", {}), ALGOS[cell.algo])
     h = {"hashing": "paper", "covariance": "full", **preset, **per_agent, **cell.agent_kwargs}
     if h["hashing"] == "none":
         n = h["n_tilings"] * (h["n_partitions"] + 1) ** env.observation_space.shape[0]
     else:
         n = h["critic_cells"]
-    if cell.algo == "kac" and (h["covariance"] == "diagonal" or
+    if cell.algo in ("kac", "kac-fp") and (h["covariance"] == "diagonal" or
                                (h["covariance"] == "auto" and n > FULL_P_MAX_CELLS)):
         return None
     return n

@@ -23,6 +23,7 @@ COMMON_SPACE = {
 #: the agents' spaces (kac_gym.agents.ALGOS names)
 SPACES = {
     "kac": {**COMMON_SPACE, "lam": ["float", 0.5, 0.99], "beta": ["log", 0.01, 10.0]},
+    "kac-fp": {**COMMON_SPACE, "lam": ["float", 0.5, 0.99], "beta": ["log", 0.01, 10.0]},
     "fast-ahc": {**COMMON_SPACE, "lam": ["float", 0.5, 0.99], "beta": ["log", 0.01, 10.0]},
     "ac": {**COMMON_SPACE, "lam": ["float", 0.5, 0.99], "critic_lr": ["log", 0.01, 1.0]},
 }
