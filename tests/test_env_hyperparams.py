@@ -8,13 +8,14 @@ import numpy as np
 import pytest
 
 import kac_gym  # noqa: F401
-from kac_gym.agents import ACAgent, FastAHCAgent, FrozenAgent, KACAgent
+from kac_gym.agents import ACAgent, FastAHCAgent, FrozenAgent, KACAgent, KACFixedPointAgent
 from kac_gym.agents.presets import preset_for
 from kac_gym.hyperparams import AGENT_FILES, HyperparamFileError, env_id_of, env_preset, format_entry, load_file
 from kac_gym.hyperparams import files, lookup
 from kac_gym.hyperparams.files import file_path
 
-AGENTS = {"KACAgent": KACAgent, "FastAHCAgent": FastAHCAgent, "ACAgent": ACAgent}
+AGENTS = {"KACAgent": KACAgent, "KACFixedPointAgent": KACFixedPointAgent, "FastAHCAgent": FastAHCAgent,
+          "ACAgent": ACAgent}
 HAS_MUJOCO = importlib.util.find_spec("mujoco") is not None
 
 
@@ -25,7 +26,7 @@ def _entries():
 
 
 def test_committed_files_load_and_hold_only_known_keys():
-    assert set(AGENT_FILES.values()) == {"kac.toml", "fast_ahc.toml", "ac.toml"}
+    assert set(AGENT_FILES.values()) == {"kac.toml", "kac_fp.toml", "fast_ahc.toml", "ac.toml"}
     found = list(_entries())
     assert found, "the committed files hold entries"
     for cls, env_id, entry in found:
@@ -37,10 +38,10 @@ def test_no_entry_for_the_papers_envs():
     """Tables II and III keep the paper presets bit for bit."""
     for env_id in ("KACCartPole-v0", "KACAcrobot-v0"):
         env = gym.make(env_id)
-        for cls in (KACAgent, FastAHCAgent, ACAgent, FrozenAgent):
+        for cls in (KACAgent, KACFixedPointAgent, FastAHCAgent, ACAgent, FrozenAgent):
             assert lookup.entry_for(env, cls) is None
             preset = preset_for(env)
-            per_agent = preset.pop("per_agent", {}).get(cls.__name__, {})
+            per_agent = lookup.per_agent_part(preset.pop("per_agent", {}), cls)
             assert env_preset(env, cls) == {**preset, **per_agent}
 
 
@@ -51,7 +52,7 @@ def test_every_entry_builds_its_agent(cls, env_id):
     agent = cls(env_id, seed=0)
     entry = lookup.entry_for(gym.make(env_id), cls)
     for key, value in entry.items():
-        assert agent.hyperparameters[key] == pytest.approx(value), key
+        assert agent.hyperparameters[key] == (value if isinstance(value, str) else pytest.approx(value)), key
 
 
 def test_entry_applies_through_wrappers_and_kwargs_override_it():
@@ -110,4 +111,5 @@ def test_file_paths_are_package_data():
     for name in AGENT_FILES.values():
         assert file_path(name).is_file()
         assert file_path(name).parent.name == "hyperparams"
-    np.testing.assert_equal(files.ALGO_FILES, {"kac": "kac.toml", "fast-ahc": "fast_ahc.toml", "ac": "ac.toml"})
+    np.testing.assert_equal(files.ALGO_FILES, {"kac": "kac.toml", "kac-fp": "kac_fp.toml", "fast-ahc": "fast_ahc.toml",
+                                              "ac": "ac.toml"})
