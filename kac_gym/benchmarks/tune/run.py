@@ -55,7 +55,7 @@ FAILED_ATTR = "failed"
 def add_arguments(p) -> None:
     """The options of ``kac-bench tune``."""
     p.add_argument("--env", required=True, help="Gymnasium env id, e.g. Pendulum-v1")
-    p.add_argument("--algo", required=True, help="the kac_gym agent to tune: kac, fast-ahc or ac")
+    p.add_argument("--algo", required=True, help="the kac_gym agent to tune: kac, kac-fp, fast-ahc or ac")
     p.add_argument("--trials", type=int, required=True, help="trial budget of the study (a larger "
                    "value later extends it)")
     p.add_argument("--budget", type=int, default=100_000, help="env steps per run (default: 100000)")
