@@ -146,7 +146,9 @@ def test_learn_equals_a_readable_reference_loop(clip_aware, td_rate):
 
 
 def test_the_other_critics_run_the_vector_actor_and_are_seed_deterministic():
-    for cls, extra in ((KACAgent, {}), (KACAgent, {"covariance": "diagonal", "lam": 0.9}), (FastAHCAgent, {})):
+    for cls, extra in ((KACAgent, {}), (KACAgent, {"covariance": "diagonal", "lam": 0.9}), (FastAHCAgent, {}),
+                       (KACAgent, {"objective": "fixed_point"}),
+                       (KACAgent, {"objective": "fixed_point", "covariance": "diagonal", "lam": 0.9})):
         runs = [cls(PointMass(3), seed=2, **{**SMALL, "obs_low": [-2.0] * 3, "obs_high": [2.0] * 3}, **extra)
                 .learn(120) for _ in range(2)]
         assert runs[0].w.shape == (3, 64)
