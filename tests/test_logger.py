@@ -149,3 +149,12 @@ def test_tensorboard_log_writes_runs(tmp_path):
     runs = sorted(p.name for p in tmp_path.iterdir())
     assert runs == ["kac_1", "kac_2"]
     assert any(p.name.startswith("events.out.tfevents") for p in (tmp_path / "kac_2").iterdir())
+
+
+@pytest.mark.parametrize("cls", AGENTS)
+def test_progress_bar_counts_every_step(cls, capsys):
+    """learn(progress_bar=True) shows a tqdm bar on stderr that reaches total_timesteps."""
+    agent = cls("KACCartPole-v0", seed=0)
+    assert agent.learn(300, progress_bar=True) is agent
+    assert agent.num_timesteps == 300
+    assert "300/300" in capsys.readouterr().err

@@ -41,7 +41,7 @@ from kac_gym.agents.loops.step import (
     policy_step,
 )
 from kac_gym.agents.loops.vector_step import policy_vector_step, vector_step_functions
-from kac_gym.agents.api.callbacks import progress_bar, wrap_callback
+from kac_gym.agents.api.callbacks import progress_bar as make_progress_bar, wrap_callback
 from kac_gym.agents.kernels.cmac import CMAC
 from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.api.env_checks import check_spaces_match, is_vec_env, unwrap_vec_env
@@ -411,7 +411,7 @@ class BaseAgent:
         dump_steps = LOG_STEPS_PER_INTERVAL * log_interval
         next_dump = self.num_timesteps + dump_steps if log_interval else sys.maxsize  # an int: a cheap test
         cb = wrap_callback(callback)
-        bar = progress_bar(total_timesteps) if progress_bar else None
+        bar = make_progress_bar(total_timesteps) if progress_bar else None
         if cb is not None:
             cb.init_callback(self)
             cb.on_training_start(locals(), globals())
