@@ -143,3 +143,18 @@ def test_gym_on_inverted_pendulum_with_controls(tmp_path):
     protocol = json.loads((tmp_path / "config.json").read_text())["commands"]["gym"]["protocol"]
     assert protocol["target"] == 950.0 and len(protocol["env_entry_kac"]["obs_low"]) == 4
     assert protocol["env_entry_frozen"] == protocol["env_entry_kac"] and "env_entry_random" not in protocol
+
+
+def test_gym_controls_resume(tmp_path):
+    """A control trains for 0 s: its steps_per_s is empty (no value), and a rerun resumes the folder."""
+    run_cli(*TINY, "--algos", "random", "--out", tmp_path)
+    before = (tmp_path / "gym_runs.csv").read_text()
+    run_cli(*TINY, "--algos", "random", "--out", tmp_path)  # exited 2: "steps_per_s='nan'" (issue 29)
+    assert (tmp_path / "gym_runs.csv").read_text() == before and "nan" not in before
+    runs = read(tmp_path, "gym_runs.csv")
+    assert (runs["train_wall_s"] == 0.0).all() and runs["steps_per_s"].isna().all()
+    # a folder an older version wrote ('nan' for no value) resumes too
+    legacy = before.replace(",\n", ",nan\n")
+    (tmp_path / "gym_runs.csv").write_text(legacy)
+    run_cli(*TINY, "--algos", "random", "--out", tmp_path)
+    assert (tmp_path / "gym_runs.csv").read_text() == legacy

@@ -109,6 +109,7 @@ def test_valid_resumed_rows_still_resume(tmp_path):
     ("real", "-1286.141598", True), ("real", "1e-5", True), ("real", "NaN", False),
     ("seconds", "0.0", True), ("seconds", "-0.0", True), ("seconds", "-1e-9", False),
     ("?count", "", True), ("?seconds", "", True), ("?count", " ", False), ("bool", "False", True),
+    ("?seconds", "nan", True), ("?count", "nan", False), ("seconds", "nan", False),  # older folders' no value
     ("name", "kac", True), ("name", "", False), ("name", " kac", False),
 ])
 def test_cell_kinds(kind, text, ok):

@@ -18,7 +18,10 @@ kind        accepted text
 
 A kind prefixed with ``?`` may also be empty (a value that does not exist
 for the run, such as ``steps_to_target`` of a run that never reached the
-target). Columns not listed in :data:`COLUMN_KINDS` are not checked.
+target, or ``steps_per_s`` of a control that trains for 0 s); a
+``?seconds`` cell may also be ``nan``, what older versions wrote for a
+control's ``steps_per_s``. Columns not listed in :data:`COLUMN_KINDS` are
+not checked.
 
 :func:`check_rows` raises :class:`CsvRowsInvalid` naming the file, and for
 the first few bad rows the line, the column, the text and what was expected:
@@ -39,7 +42,7 @@ COLUMN_KINDS = {
     "run": "count", "seed": "count", "trial": "count", "trials": "count", "successes": "count",
     "env_steps": "count", "steps": "count", "eval": "count",
     "success": "bool",
-    "wall_s": "seconds", "train_wall_s": "seconds", "cpu_s": "seconds", "steps_per_s": "seconds",
+    "wall_s": "seconds", "train_wall_s": "seconds", "cpu_s": "seconds", "steps_per_s": "?seconds",
     "final_return": "real", "best_return": "real", "return_mean": "real", "return_std": "seconds",
     "steps_to_target": "?count", "train_wall_to_target_s": "?seconds",
     "success_trial": "?count", "success_env_steps": "?count",
@@ -61,7 +64,7 @@ class CsvRowsInvalid(ValueError):
 def cell_error(kind: str, text: str) -> str | None:
     """What is wrong with ``text`` as a cell of ``kind``, or None if it is valid."""
     if kind.startswith("?"):
-        if text == "":
+        if text == "" or (text == "nan" and kind == "?seconds"):  # nan: older folders' "no value"
             return None
         kind = kind[1:]
     expected = _EXPECTED[kind]

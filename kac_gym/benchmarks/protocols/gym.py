@@ -114,7 +114,7 @@ class EvalLog:
                "steps_to_target": int(steps[first]) if first is not None else "",
                "train_wall_to_target_s": round(self.points[first][3], 6) if first is not None else "",
                "train_wall_s": round(train_wall, 6), "wall_s": round(wall, 6),
-               "steps_per_s": round(env_steps / train_wall, 3) if train_wall > 0 else float("nan")}
+               "steps_per_s": round(env_steps / train_wall, 3) if train_wall > 0 else ""}  # a control: no value
         data = {"eval": np.arange(1, len(self.points) + 1), "env_steps": steps,
                 "return_mean": np.round(means, 6),
                 "return_std": np.round(np.array([p[2] for p in self.points]), 6),
@@ -155,7 +155,7 @@ def _learn_kac(job: Job, env, eval_env, seeds, params, log: EvalLog):
 
     while done < budget:
         chunk = min(every, budget - done)
-        if hasattr(agent, "learn"):  # the random control has nothing to learn (train s 0, steps/s nan)
+        if hasattr(agent, "learn"):  # the random control has nothing to learn (train s 0, steps/s empty)
             t0 = time.perf_counter()
             agent.learn(chunk, reset_num_timesteps=(done == 0))
             train_wall += time.perf_counter() - t0

@@ -94,7 +94,7 @@ def run_sb3(job: Job, params: dict) -> RunResult:
     hits = np.flatnonzero(successes)
     row = {"success": bool(len(hits)), "trials": len(lengths), "env_steps": env_steps,
            "wall_s": round(wall_s, 6), "cpu_s": round(cpu_s, 6),
-           "steps_per_s": round(env_steps / wall_s, 3) if wall_s > 0 else np.nan,
+           "steps_per_s": round(env_steps / wall_s, 3) if wall_s > 0 else "",
            **_first_success(lengths, hits, first)}
     data = {"trial": np.arange(1, len(lengths) + 1), "success": np.asarray(successes, bool),
             "steps": np.asarray(lengths, np.int64)}
