@@ -3,6 +3,7 @@
 import io
 import json
 import shutil
+from pathlib import Path
 
 import pytest
 from bench_helpers import TINY_ACROBOT, TINY_CARTPOLE, run_cli
@@ -113,3 +114,76 @@ def test_sweep_rerun_changes_no_file(tmp_path, capsys):
     assert sorted(after) == sorted(before)
     assert [str(p) for p in before if after[p] != before[p]] == []
     assert "nothing to run" in capsys.readouterr().err
+
+
+GYM_TINY = ["gym", "--env", "Pendulum-v1", "--runs", 2, "--budget", 400, "--eval-every", 200,
+            "--eval-episodes", 1, "--workers", 1, "--quiet"]
+SB3_TINY = ["sb3", "--env", "cartpole", "--algos", "kac,ppo", "--runs", 2, "--budget", 200,
+            "--success-steps", 40, "--workers", 1, "--quiet"]
+TUNE_TINY = ["tune", "--env", "Pendulum-v1", "--algo", "kac", "--trials", 2, "--budget", 400,
+             "--eval-every", 200, "--eval-episodes", 1, "--selection-seeds", 1, "--startup-trials", 1,
+             "--quiet"]
+
+
+def _rerun_changes_nothing(tmp_path, capsys, monkeypatch, command, logs=True):
+    """``command(out)`` (its argv) run into a folder, then rerun into a copy: no file changes
+    (and, with ``logs``, the log says so). ``out`` is the relative path ``out`` in both runs
+    (titles and recorded commands may hold it)."""
+    first = tmp_path / "first" / "out"
+    first.parent.mkdir()
+    monkeypatch.chdir(first.parent)
+    assert run_cli(*command(Path("out"))) == 0
+    copy = tmp_path / "copy" / "out"
+    shutil.copytree(first, copy)
+    before = _snapshot(copy)
+    capsys.readouterr()
+    monkeypatch.chdir(copy.parent)
+    assert run_cli(*command(Path("out"))) == 0
+    after = _snapshot(copy)
+    assert sorted(after) == sorted(before)
+    assert [str(p) for p in before if after[p] != before[p]] == []
+    err = capsys.readouterr().err
+    assert "wrote no files" in err or not logs, err
+    return err
+
+
+def test_gym_rerun_changes_no_file(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("matplotlib")
+    argv = [*GYM_TINY, "--algos", "kac,random", "--out"]
+    err = _rerun_changes_nothing(tmp_path, capsys, monkeypatch, lambda out: [*argv, out])
+    assert "nothing to run" in err
+
+
+def test_sb3_rerun_changes_no_file(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("stable_baselines3")
+    pytest.importorskip("matplotlib")
+    err = _rerun_changes_nothing(tmp_path, capsys, monkeypatch, lambda out: [*SB3_TINY, "--out", out])
+    assert "nothing to run" in err
+
+
+def test_tune_rerun_changes_no_file(tmp_path, capsys, monkeypatch):
+    """It rewrote config.json, tune_trials.csv, best.json and best.toml (issue 29)."""
+    pytest.importorskip("optuna")
+    err = _rerun_changes_nothing(tmp_path, capsys, monkeypatch, lambda out: [*TUNE_TINY, "--out", out])
+    assert "nothing to run" in err
+
+
+def test_aggregate_rerun_changes_no_file(tmp_path, capsys, monkeypatch):
+    """It rewrote config.json (issue 29)."""
+    pytest.importorskip("matplotlib")
+    gym_folder = tmp_path / "gym"
+    assert run_cli(*GYM_TINY, "--algos", "kac,random", "--no-plots", "--out", gym_folder) == 0
+    argv = ["aggregate", gym_folder, "--quiet", "--out"]
+    _rerun_changes_nothing(tmp_path, capsys, monkeypatch, lambda out: [*argv, out])
+
+
+def test_plot_rerun_changes_no_file(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("matplotlib")
+    table = [*[a for a in TINY_CARTPOLE if a != "--no-plots"], "--workers", 1, "--out"]
+
+    def plot(out):
+        if not out.exists():  # the first run: the table, then its plots
+            assert run_cli(*table, out) == 0
+        return ["plot", out]
+
+    _rerun_changes_nothing(tmp_path, capsys, monkeypatch, plot, logs=False)  # it prints the plots' paths

@@ -14,7 +14,8 @@ atomically:
 - ``aggregate_profile.csv``: per algorithm and tau, the performance profile
   and its band;
 - ``config.json``: the entry ``aggregate`` (folders, seed, resamples,
-  versions, git commit), as every command writes it;
+  versions, git commit), as every command writes it; a rerun whose files
+  all keep their bytes records no invocation (it changes no file);
 - ``aggregate_iqm.png/.svg`` and ``aggregate_profile.png/.svg`` unless
   ``--no-plots``.
 """
@@ -81,15 +82,16 @@ def aggregate_command(args) -> agg.Aggregate:
         raise UsageError(str(exc)) from exc
     out = prepare_out_dir(str(out), args.cleanup)
     before = store.file_stamps(out)
-    store.record_config(out, "aggregate",
-                        agg.protocol_record(args.folders, args.at_steps, args.seed, args.resamples),
-                        {})
+    protocol = agg.protocol_record(args.folders, args.at_steps, args.seed, args.resamples)
+    old = store.load_config(out)["commands"].get("aggregate")
+    recorded = old is None or store.compare_protocols(old["protocol"], protocol) != []
+    if recorded:  # a new aggregate: its config.json entry comes before its files
+        store.record_config(out, "aggregate", protocol, {})
     frames = (result.scores, result.tasks, result.criteria, result.profile)
     written = []
     for name, frame in zip(FILES, frames):
         write_frame_atomic(out / name, frame, if_changed=True)
         written.append(out / name)
-    written.append(out / "config.json")
     for note in result.notes:
         log.info(note)
     print(f"\n{format_scores(result, args.at_steps)}\n")
@@ -100,7 +102,11 @@ def aggregate_command(args) -> agg.Aggregate:
             written += plot_aggregate(out, result)
         except MatplotlibMissing as exc:
             warnings.warn(f"{exc}; skipping plots", stacklevel=2)
-    store.log_written(out, written, before)
+    now = store.file_stamps(out)
+    changed = any(before.get(p) != now.get(p) for p in written)
+    if changed and not recorded:  # a rerun that changes no file records nothing
+        store.record_config(out, "aggregate", protocol, {})
+    store.log_written(out, [*written, out / "config.json"], before)
     return result
 
 

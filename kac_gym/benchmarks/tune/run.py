@@ -124,16 +124,25 @@ def tune_command(args):
         store.check_config(out, "tune", protocol)
     except store.ConfigMismatch as exc:
         raise UsageError(str(exc)) from exc
-    store.record_config(out, "tune", protocol, {"trials": args.trials})
+    before = store.file_stamps(out)
+    new = not store.has_config_entry(out, "tune")
+    if new:  # a new study: its config.json entry comes before the study
+        store.record_config(out, "tune", protocol, {"trials": args.trials})
     study = _open_study(out, args)
-    _run_trials(study, setup, space, args, protocol["baseline"])
+    if len(counted_trials(study)) < args.trials:
+        if not new:  # this invocation runs trials: record it (a rerun that runs none writes nothing)
+            store.record_config(out, "tune", protocol, {"trials": args.trials})
+        _run_trials(study, setup, space, args, protocol["baseline"])
+    else:
+        log.info("the study holds %d finished trials (budget %d): nothing to run",
+                 len(counted_trials(study)), args.trials)
     best = write_records(out, study, setup, protocol, command_line(args))
     if best is not None:
         print(f"\n{args.env}, {args.algo}: best trial {best['trial']} of {best['finished']}, value "
               f"{best['value']:.1f} (final evaluation return, mean over {len(seeds)} selection seeds)\n"
               f"{(out / 'best.toml').read_text(encoding='utf-8')}")
     store.log_written(out, [out / "tune_trials.csv", out / "best.json", out / "best.toml",
-                            out / STORAGE_FILE, out / "config.json"])
+                            out / STORAGE_FILE, out / "config.json"], before)
     return best
 
 
@@ -218,9 +227,6 @@ def _run_trials(study, setup, space, args, baseline: dict | None) -> None:
     waiting = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.WAITING,))
     if done == 0 and not waiting and baseline is not None:
         study.enqueue_trial(baseline)  # trial 0: the starting point (again, if it was interrupted)
-    if done >= args.trials:
-        log.info("the study holds %d finished trials (budget %d): nothing to run", done, args.trials)
-        return
     log.info("%s trials %d..%d of %d (%s on %s, %d selection seeds x %d env steps)",
              "resuming," if done else "running", done + 1, args.trials, args.trials, setup.algo,
              setup.env, len(setup.seeds), setup.budget)
@@ -294,7 +300,7 @@ def write_records(out: Path, study, setup, protocol, command) -> dict | None:
         writer.writerow([t.number, t.state.name.lower(), repr(float(value)) if value != "" else "", last,
                          t.user_attrs.get("wall_s", ""), t.user_attrs.get(FAILED_ATTR, ""),
                          *[repr(t.params[n]) if n in t.params else "" for n in names]])
-    write_text_atomic(out / "tune_trials.csv", buffer.getvalue())
+    write_text_atomic(out / "tune_trials.csv", buffer.getvalue(), if_changed=True)
     complete = [t for t in trials if t.state.name == "COMPLETE"]
     if protocol is None or not complete:
         return None
@@ -302,10 +308,10 @@ def write_records(out: Path, study, setup, protocol, command) -> dict | None:
     entry = best_entry(setup, best.params, command)
     result = {"trial": best.number, "value": best.value, "params": best.params, "finished": len(trials),
               "entry": entry, "command": command}
-    write_json_atomic(out / "best.json", result)
+    write_json_atomic(out / "best.json", result, if_changed=True)
     comment = (f"kac-bench tune: best of {len(trials)} trials (trial {best.number}), value {best.value:.2f} = "
                f"final evaluation return, mean over the selection seeds {setup.seeds}")
-    write_text_atomic(out / "best.toml", format_entry(setup.env, entry, comment=comment))
+    write_text_atomic(out / "best.toml", format_entry(setup.env, entry, comment=comment), if_changed=True)
     return result
 
 
