@@ -1,5 +1,6 @@
 """Bad input fails before any work, with exit code 2 and a message."""
 
+import pytest
 from bench_helpers import TINY_CARTPOLE, run_cli, usage_error
 
 
@@ -68,3 +69,29 @@ def test_throughput_repeat_must_be_positive(tmp_path, capsys):
 
 def test_throughput_numpy_steps_must_not_be_negative(tmp_path, capsys):
     assert "--numpy-steps must be >= 0" in usage_error(capsys, "throughput", "--numpy-steps", -1, "--out", tmp_path)
+
+
+@pytest.mark.parametrize("argv,expected", [
+    (["gym", "--env", "Pendulum-v1", "--algos", "kac", "--env-arg", "g=notjson"],
+     "g='notjson': Pendulum-v1 takes a number for g (default 10.0); 'notjson' is not JSON"),
+    (["tune", "--env", "Pendulum-v1", "--algo", "kac", "--trials", "1", "--env-arg", "g=notjson"],
+     "g='notjson': Pendulum-v1 takes a number for g"),
+    ([*TINY_CARTPOLE, "--env-arg", "theta_threshold_deg=five"],
+     "theta_threshold_deg='five': KACCartPole-v0 takes a number for theta_threshold_deg"),
+    (["acrobot", "--seeds", "1", "--trials", "2", "--env-arg", "max_torque=true"],
+     "max_torque=True: KACAcrobot-v0 takes a number for max_torque (default 1.0)"),
+])
+def test_env_arg_of_the_wrong_type(tmp_path, capsys, argv, expected):
+    """--env-arg g=notjson was kept as text and failed at the first step with "unsupported operand
+    type(s) for /: 'str' and 'float'" (issue 29): refused with the key and the type it takes."""
+    err = usage_error(capsys, *argv, "--out", tmp_path, "--quiet")
+    assert f"bad --env-arg: {expected}" in err, err
+    assert not any(tmp_path.glob("*.csv"))
+
+
+def test_env_arg_types_leave_unknown_parameters_to_the_env():
+    from kac_gym.benchmarks.env_args import check_env_args
+
+    check_env_args("Pendulum-v1", {"g": 9.81, "render_mode": "rgb_array", "max_episode_steps": 10})
+    check_env_args("InvertedPendulum-v5", {"default_camera_config": {"distance": 3}, "anything": "x"})
+    check_env_args("NoSuchEnv-v0", {"g": "x"})  # gym.make names the unknown id

@@ -13,8 +13,8 @@ ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "kac_gym" / "benchmarks"
 
 #: the modules of ``kac-bench cartpole``'s data path, in the order it enters them
-CARTPOLE_ROUTE = ["cli", "checks", "protocols.cartpole", "execution", "store", "statistics", "plots",
-                  "text_table", "csv_columns", "interrupts"]
+CARTPOLE_ROUTE = ["cli", "checks", "protocols.cartpole", "execution", "env_args", "store", "statistics",
+                  "plots", "text_table", "csv_columns", "interrupts"]
 
 
 def _modules() -> dict[str, Path]:
@@ -95,7 +95,7 @@ def test_one_atomic_writer():
 
 @pytest.mark.slow
 def test_cartpole_command_loads_only_its_route(tmp_path):
-    """``kac-bench cartpole`` (plots included) imports exactly the 9 route modules of kac_gym.benchmarks."""
+    """``kac-bench cartpole`` (plots included) imports exactly the route modules of kac_gym.benchmarks."""
     pytest.importorskip("matplotlib")
     code = (
         "import json, sys\n"

@@ -184,7 +184,9 @@ def make_env(name: str, max_episode_steps: int, env_kwargs: dict | None = None):
     import gymnasium as gym
 
     import kac_gym  # noqa: F401  registers the env ids
+    from kac_gym.benchmarks.env_args import check_env_args
 
+    check_env_args(ENV_IDS[name], env_kwargs or {})  # ValueError naming the key and its type
     return gym.make(ENV_IDS[name], max_episode_steps=max_episode_steps, **(env_kwargs or {}))
 
 

@@ -272,7 +272,12 @@ def _check_env(env_id: str, env_args: dict, ours: list[str] | None = None):
     import gymnasium as gym
 
     import kac_gym  # noqa: F401
+    from kac_gym.benchmarks.env_args import check_env_args
 
+    try:
+        check_env_args(env_id, env_args)
+    except ValueError as exc:
+        raise UsageError(f"bad --env-arg: {exc}") from exc
     try:
         env = gym.make(env_id, **env_args)
     except (gym.error.Error, TypeError, ValueError) as exc:
