@@ -67,7 +67,7 @@ def test_one_above_each_cap_is_a_usage_error(tmp_path, capsys, command, dest, op
 
 @pytest.mark.parametrize("argv,message", [
     (["gym", "--env", "Pendulum-v1", "--env-arg", "g=nan", "--algos", "kac", "--runs", "1",
-      "--budget", "1000"], "bad --env-arg: the env's first step failed"),
+      "--budget", "1000"], "bad --env-arg: g='nan': Pendulum-v1 takes a number for g"),
     (["gym", "--env", "Pendulum-v1", "--env-arg", "g=NaN", "--algos", "kac", "--runs", "1",
       "--budget", "1000"], "non-finite observation"),
     (["gym", "--env", "Pendulum-v1", "--target", "nan", "--algos", "kac"], "argument --target"),
