@@ -39,9 +39,30 @@ def test_space_difference_names_what_differs():
     box = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
     assert space_difference(box, gym.spaces.Box(-1.0, 1.0, (2,), np.float32)) == ""
     assert "dtype" in space_difference(box, gym.spaces.Box(-1.0, 1.0, (2,), np.float64))
-    assert "high differs at index [1]" in space_difference(
+    assert "high differs at index 1: the env's [2], the agent's [1]" in space_difference(
         box, gym.spaces.Box(-1.0, np.array([1.0, 2.0], np.float32), (2,), np.float32))
     assert "Discrete" in space_difference(box, gym.spaces.Discrete(3))
+
+
+def test_a_mismatch_prints_bounds_as_a_person_reads_them():
+    """It printed NumPy's repr, arrays of 3.4028235e+38 (issue 29): now inf, max, shapes."""
+    agent = KACAgent("KACCartPole-v0", seed=0)
+    with pytest.raises(ValueError) as exc:
+        agent.set_env("KACAcrobot-v0")
+    message = str(exc.value)
+    assert "e+38" not in message.replace("3.4e+38", "") and "Box([" not in message
+    assert "the agent's Box(low=[-4.8, -max, -0.1745329, -max], high=[4.8, max, 0.1745329, max], " \
+           "shape (4,), float32)" in message
+    assert "max = float32's largest, 3.4e+38" in message
+    unbounded = gym.spaces.Box(-np.inf, np.inf, (30,), np.float32)
+    with pytest.raises(ValueError, match=r"Box\(low=-inf \(all 30\), high=inf \(all 30\), shape \(30,\)"):
+        KACAgent("Pendulum-v1", seed=0).set_env(_with_observation_space(unbounded))
+
+
+def _with_observation_space(space):
+    env = gym.make("Pendulum-v1")
+    env.observation_space = space
+    return env
 
 
 def test_action_space_checked():

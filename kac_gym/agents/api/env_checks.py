@@ -71,9 +71,11 @@ def check_spaces_match(env, observation_space: gym.spaces.Box, action_space: gym
                                          ("action", action_space, env.action_space)):
         difference = space_difference(agent_space, env_space)
         if difference:
+            shown = f"the agent's {format_space(agent_space)}, the env's {format_space(env_space)}"
+            note = f"; {MAX_NOTE}" if _shows_max(agent_space) or _shows_max(env_space) else ""
             raise ValueError(
-                f"{kind} spaces do not match: the agent's {agent_space} != the env's {env_space} "
-                f"({difference}); an agent can only continue on an env with its own spaces")
+                f"{kind} spaces do not match: {shown} ({difference}{note}); an agent can only "
+                f"continue on an env with its own spaces")
 
 
 def space_difference(expected, got) -> str:
@@ -87,6 +89,48 @@ def space_difference(expected, got) -> str:
     for name in ("low", "high"):
         want, have = getattr(expected, name), getattr(got, name)
         if not np.allclose(want, have):
-            where = np.flatnonzero(~np.isclose(want, have)).tolist()
-            return f"{name} differs at index {where}: {have.tolist()} != {want.tolist()}"
+            where = np.flatnonzero(~np.isclose(want, have))
+            return (f"{name} differs at index {', '.join(map(str, where[:SHOWN].tolist()))}"
+                    f"{', ...' if where.size > SHOWN else ''}: the env's {_numbers(have.ravel()[where])}, "
+                    f"the agent's {_numbers(want.ravel()[where])}")
     return ""
+
+
+#: how many numbers of a bound a message shows
+SHOWN = 8
+
+
+#: the largest float32, Gymnasium's "unbounded" in a float32 Box (CartPole's velocities)
+_F32_MAX = float(np.finfo(np.float32).max)
+#: what a message says after it showed ``max``
+MAX_NOTE = "max = float32's largest, 3.4e+38"
+
+
+def _number(x: float) -> str:
+    """A bound as a person reads it: ``inf``, ``-4.8``, ``-max`` (float32's largest); 7 digits."""
+    if abs(x) == _F32_MAX:
+        return "max" if x > 0 else "-max"
+    return f"{x:.7g}"
+
+
+def _numbers(values) -> str:
+    """A list of bounds, the first :data:`SHOWN` of them; one value if they are all equal."""
+    flat = np.asarray(values, dtype=np.float64).ravel()
+    if flat.size > 1 and np.all(flat == flat[0]):
+        return f"{_number(flat[0])} (all {flat.size})"
+    more = f", ... ({flat.size} values)" if flat.size > SHOWN else ""
+    return f"[{', '.join(_number(x) for x in flat[:SHOWN])}{more}]"
+
+
+def _shows_max(space) -> bool:
+    """Whether :func:`format_space` writes ``max`` for a bound of ``space``."""
+    return isinstance(space, gym.spaces.Box) and bool(
+        np.any(np.abs(np.concatenate([space.low.ravel(), space.high.ravel()]).astype(np.float64)) == _F32_MAX))
+
+
+def format_space(space) -> str:
+    """A Box as a person reads it: ``Box(low=[-4.8, -inf], high=[4.8, inf], shape (2,), float32)``."""
+    if not isinstance(space, gym.spaces.Box):
+        return repr(space)
+    return (f"Box(low={_numbers(space.low)}, high={_numbers(space.high)}, shape {space.shape}, "
+            f"{space.dtype})")
