@@ -94,3 +94,87 @@ def test_cartpole_command_output_fits(tmp_path, capsys):
             "--quiet", "--no-plots", "--out", tmp_path)
     _check(capsys.readouterr().out)
     json.loads((tmp_path / "config.json").read_text())
+
+
+def _subcommands() -> set[str]:
+    import argparse
+
+    from kac_gym.benchmarks.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return set(sub.choices)
+
+
+def _tiny_argv(command, tmp_path):
+    """A small invocation of ``command`` writing into ``tmp_path / 'out'`` (set-up runs first)."""
+    out = tmp_path / "out"
+    gym_tiny = ["gym", "--env", "Pendulum-v1", "--runs", 2, "--budget", 400, "--eval-every", 200,
+                "--eval-episodes", 1, "--workers", 1, "--quiet", "--no-plots"]
+    if command == "cartpole":
+        return ["cartpole", "--runs", 2, "--max-trials", 5, "--success-steps", 10, "--workers", 1,
+                "--quiet", "--no-plots", "--out", out]
+    if command == "acrobot":
+        return ["acrobot", "--trials", 5, "--max-steps", 50, "--seeds", 2, "--workers", 1, "--quiet",
+                "--no-plots", "--out", out]
+    if command == "sb3":
+        pytest.importorskip("stable_baselines3")
+        return ["sb3", "--env", "cartpole", "--algos", "kac,ppo", "--runs", 1, "--budget", 200,
+                "--success-steps", 40, "--workers", 1, "--quiet", "--no-plots", "--out", out]
+    if command == "gym":
+        return [*gym_tiny, "--algos", "kac,random", "--out", out]
+    if command == "throughput":
+        return ["throughput", "--compiled-steps", 2000, "--gym-steps", 200, "--sb3-steps", 0,
+                "--numpy-steps", 200, "--repeat", 1, "--quiet", "--out", out]
+    if command == "sweep":
+        config = tmp_path / "sweep.toml"
+        config.write_text('protocol = "cartpole"\nalgos = ["kac", "ac"]\nruns = 2\nmax_trials = 5\n'
+                          'success_steps = 10\n[grid]\nkac.beta = [0.04, 25.0]\n')
+        return ["sweep", config, "--workers", 1, "--quiet", "--no-plots", "--out", out]
+    if command == "tune":
+        pytest.importorskip("optuna")
+        return ["tune", "--env", "Pendulum-v1", "--algo", "kac", "--trials", 1, "--budget", 200,
+                "--eval-every", 100, "--eval-episodes", 1, "--selection-seeds", 1, "--quiet",
+                "--out", out]
+    if command == "energy":
+        return ["energy", "--steps", 50, "--quiet", "--out", out]
+    if command == "play":
+        models = tmp_path / "models_run"
+        assert run_cli("cartpole", "--runs", 1, "--algos", "kac", "--max-trials", 3, "--success-steps", 10,
+                       "--save-model", "--quiet", "--no-plots", "--workers", 1, "--out", models) == 0
+        return ["play", models / "models" / "cartpole_kac_run0.zip", "--env", "KACCartPoleSurvival-v0",
+                "--episodes", 2, "--max-episode-steps", 50]
+    if command == "aggregate":
+        gym_out = tmp_path / "gym"
+        assert run_cli(*gym_tiny, "--algos", "kac,ac,random", "--out", gym_out) == 0
+        return ["aggregate", gym_out, "--no-plots", "--quiet", "--out", out]
+    if command == "plot":
+        pytest.importorskip("matplotlib")
+        assert run_cli(*gym_tiny, "--algos", "kac,random", "--out", out) == 0
+        return ["plot", out]
+    raise AssertionError(f"no tiny invocation of kac-bench {command}: add one to this test")
+
+
+ALL_COMMANDS = ["cartpole", "acrobot", "sb3", "gym", "throughput", "sweep", "tune", "energy",
+                pytest.param("play", marks=pytest.mark.xfail(
+                    reason="play.py's summary line holds the model's name (102 columns here); play.py "
+                           "is another change's", strict=False)),
+                "aggregate", "plot"]
+
+
+def test_every_command_is_in_the_width_test():
+    names = {c if isinstance(c, str) else c.values[0] for c in ALL_COMMANDS}
+    assert names == _subcommands()
+
+
+@pytest.mark.parametrize("command", ALL_COMMANDS)
+def test_every_command_prints_within_100_columns(command, tmp_path, capsys):
+    """What each command prints on stdout (its tables, headings, records) fits in 100 columns;
+    `kac-bench throughput` printed 125 (issue 29)."""
+    argv = _tiny_argv(command, tmp_path)
+    capsys.readouterr()
+    assert run_cli(*argv) == 0
+    out = capsys.readouterr().out
+    assert out.strip() or command == "energy", f"kac-bench {command} printed nothing"  # energy: logs only
+    widest = max(out.splitlines() or [""], key=len)
+    assert len(widest) <= WIDTH, f"kac-bench {command}: {len(widest)} columns:\n{out}"

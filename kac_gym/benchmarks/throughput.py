@@ -124,6 +124,24 @@ def throughput_table(rows: list[dict]) -> pd.DataFrame:
     return frame[COLUMNS]
 
 
+#: the printed table's header of each column (the CSV keeps COLUMNS)
+HEADERS = {"algo": "algo", "path": "path", "steps": "steps", "repeats": "repeats", "wall_s": "wall_s",
+           "steps_per_s": "steps/s", "median_steps_per_s": "median", "vs_fastest": "x fastest",
+           "vs_sb3": "x sb3", "vs_numpy": "x numpy"}
+
+
+def format_throughput(table: pd.DataFrame, repeat: int) -> str:
+    """The heading and the table, within 100 columns (compact numbers, ``-`` where there is no value)."""
+    from kac_gym.benchmarks.text_table import compact, fit_table, wrap
+
+    text = pd.DataFrame({HEADERS[c]: table[c] if c in ("algo", "path") else table[c].map(compact)
+                         for c in COLUMNS})
+    title = (f"Throughput on {CARTPOLE_ID} (compiled-acrobot: KACAcrobot-v0), env steps per second, "
+             f"one thread each: steps/s of the best of {repeat} repeats, median: their median; "
+             f"x fastest / sb3 / numpy: steps/s over the fastest row's, SB3's fastest, the NumPy loop's")
+    return f"{wrap(title)}\n{fit_table(text)}"
+
+
 def run_throughput(args, algos: list[str], out) -> pd.DataFrame:
     """Measure every path; print the table; write ``DIR/throughput.csv``."""
     import kac_gym  # noqa: F401  registers the env ids
@@ -156,8 +174,7 @@ def run_throughput(args, algos: list[str], out) -> pd.DataFrame:
         rows.append({"algo": algo, "path": path, "steps": steps, "walls": walls})
     table = throughput_table(rows)
     write_frame_atomic(out / "throughput.csv", table)
-    print(f"\nThroughput on KACCartPole-v0 (compiled-acrobot: KACAcrobot-v0; one thread each, best of {args.repeat})\n"
-          + table.to_string(index=False, float_format=lambda v: f"{v:,.3g}") + "\n")
+    print(f"\n{format_throughput(table, args.repeat)}\n")
     log_written(out, [out / "throughput.csv"])
     return table
 

@@ -138,9 +138,12 @@ def tune_command(args):
                  len(counted_trials(study)), args.trials)
     best = write_records(out, study, setup, protocol, command_line(args))
     if best is not None:
-        print(f"\n{args.env}, {args.algo}: best trial {best['trial']} of {best['finished']}, value "
-              f"{best['value']:.1f} (final evaluation return, mean over {len(seeds)} selection seeds)\n"
-              f"{(out / 'best.toml').read_text(encoding='utf-8')}")
+        from kac_gym.benchmarks.text_table import wrap
+
+        print(wrap(f"\n{args.env}, {args.algo}: best trial {best['trial']} of {best['finished']}, value "
+                   f"{best['value']:.1f} (final evaluation return, mean over {len(seeds)} selection "
+                   f"seeds): {_short(best['params'])}\nits entry for kac_gym/hyperparams/"
+                   f"{args.algo.replace('-', '_')}.toml: {out / 'best.toml'}\n"))
     store.log_written(out, [out / "tune_trials.csv", out / "best.json", out / "best.toml",
                             out / STORAGE_FILE, out / "config.json"], before)
     return best
