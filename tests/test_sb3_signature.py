@@ -97,3 +97,29 @@ def test_sb3_torch_device_object_accepted(tmp_path):
     torch = pytest.importorskip("torch")
     path = KACAgent("KACCartPole-v0", seed=0).save(tmp_path / "m")
     KACAgent.load(path, device=torch.device("cpu"))
+
+
+@pytest.mark.parametrize("algo", ["kac", "fast-ahc", "ac", "frozen"])
+def test_model_policy(algo):
+    """SB3 code reads model.policy (predict, set_training_mode, printing); it raised AttributeError
+    (issue 29). It is a view of the agent: its predict is the agent's, it follows learning."""
+    import numpy as np
+
+    from kac_gym.agents import make_agent
+
+    agent = make_agent(algo, "KACCartPole-v0", seed=0)
+    policy = agent.policy
+    assert agent.policy is policy and policy.observation_space == agent.observation_space
+    if algo != "frozen":
+        agent.learn(300)
+    obs = np.array([0.1, 0.2, -0.05, 0.3], np.float32)
+    action, state = policy.predict(obs, deterministic=True)
+    assert state is None and np.array_equal(action, agent.predict(obs, deterministic=True)[0])
+    batch, _ = policy.predict(np.stack([obs, -obs]), deterministic=True)
+    assert batch.shape == (2, 1)
+    policy.set_training_mode(False)
+    assert policy.training is False
+    text = repr(policy)
+    assert text.startswith("CMACPolicy(") and "w (80,)" in text and "v (30,)" in text
+    assert "4 tilings x 7 partitions of 4 inputs" in text
+    assert max(map(len, text.splitlines())) <= 100

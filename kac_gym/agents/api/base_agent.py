@@ -53,6 +53,7 @@ from kac_gym.agents.api.params_doc import document_common_params
 from kac_gym.agents.api.persistence import load_agent, register_agent_class, save_agent, set_agent_parameters
 from kac_gym.hyperparams.lookup import env_preset
 from kac_gym.hyperparams.obs_ranges import observation_ranges
+from kac_gym.agents.api.policy import CMACPolicy
 from kac_gym.agents.api.sb3_signature import accept_policy_argument, check_load_options
 from kac_gym.agents.kernels.traces import trace_support
 from kac_gym.agents.api.trials import TrialsResult, run_learn_trials
@@ -351,6 +352,16 @@ class BaseAgent:
             a_mean, a_noisy, _ = self._policy(row, noise)
             actions[i] = env_action(a_mean if deterministic else a_noisy)
         return (actions if obs.ndim == 2 else actions[0]), state
+
+    @property
+    def policy(self) -> CMACPolicy:
+        """SB3's ``model.policy``: ``predict``, ``set_training_mode`` and a readable ``repr``.
+
+        A view of this agent (:mod:`kac_gym.agents.api.policy`), not a torch module.
+        """
+        if getattr(self, "_policy_view", None) is None:
+            self._policy_view = CMACPolicy(self)
+        return self._policy_view
 
     def value(self, observation) -> float:
         """The critic's V(s) = phi(s)' v (eq. 5) of one observation."""
