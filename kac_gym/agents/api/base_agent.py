@@ -41,7 +41,7 @@ from kac_gym.agents.loops.step import (
     policy_step,
 )
 from kac_gym.agents.loops.vector_step import policy_vector_step, vector_step_functions
-from kac_gym.agents.api.callbacks import progress_bar, wrap_callback
+from kac_gym.agents.api.callbacks import progress_bar as make_progress_bar, wrap_callback
 from kac_gym.agents.kernels.cmac import CMAC
 from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.api.env_checks import check_spaces_match, is_vec_env, unwrap_vec_env
@@ -53,6 +53,7 @@ from kac_gym.agents.api.params_doc import document_common_params
 from kac_gym.agents.api.persistence import load_agent, register_agent_class, save_agent, set_agent_parameters
 from kac_gym.hyperparams.lookup import env_preset
 from kac_gym.hyperparams.obs_ranges import observation_ranges
+from kac_gym.agents.api.policy import CMACPolicy
 from kac_gym.agents.api.sb3_signature import accept_policy_argument, check_load_options
 from kac_gym.agents.kernels.traces import trace_support
 from kac_gym.agents.api.trials import TrialsResult, run_learn_trials
@@ -352,6 +353,16 @@ class BaseAgent:
             actions[i] = env_action(a_mean if deterministic else a_noisy)
         return (actions if obs.ndim == 2 else actions[0]), state
 
+    @property
+    def policy(self) -> CMACPolicy:
+        """SB3's ``model.policy``: ``predict``, ``set_training_mode`` and a readable ``repr``.
+
+        A view of this agent (:mod:`kac_gym.agents.api.policy`), not a torch module.
+        """
+        if getattr(self, "_policy_view", None) is None:
+            self._policy_view = CMACPolicy(self)
+        return self._policy_view
+
     def value(self, observation) -> float:
         """The critic's V(s) = phi(s)' v (eq. 5) of one observation."""
         idx = self.critic_cmac.active_cells(observation)
@@ -411,7 +422,7 @@ class BaseAgent:
         dump_steps = LOG_STEPS_PER_INTERVAL * log_interval
         next_dump = self.num_timesteps + dump_steps if log_interval else sys.maxsize  # an int: a cheap test
         cb = wrap_callback(callback)
-        bar = progress_bar(total_timesteps) if progress_bar else None
+        bar = make_progress_bar(total_timesteps) if progress_bar else None
         if cb is not None:
             cb.init_callback(self)
             cb.on_training_start(locals(), globals())
