@@ -212,7 +212,8 @@ def run_table(protocol, args):
         total = len(jobs)
     file_algos = table.file_algos or table.algos
     results = store.ResultsStore(out, table.spec, execution.protocol_run(
-        file_algos, table.protocol["runs"], args.seed), trajectories=args.trajectories)
+        file_algos, table.protocol["runs"], args.seed), trajectories=args.trajectories,
+        limits=table.params)
     try:
         done = results.open()
     except store.CsvHeaderMismatch as exc:

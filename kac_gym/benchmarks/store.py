@@ -50,6 +50,7 @@ import numpy as np
 
 from kac_gym.atomic_write import (write_bytes_atomic, write_frame_atomic, write_json_atomic,
                                   write_text_atomic)
+from kac_gym.benchmarks.csv_agreement import check_agreement
 from kac_gym.benchmarks.csv_columns import CsvRowsInvalid, check_rows  # noqa: F401 (re-exported)
 
 if TYPE_CHECKING:  # for annotations only: the store never calls into execution
@@ -415,13 +416,16 @@ class ResultsStore:
 
     def __init__(self, out_dir: Path, spec: OutputSpec,
                  valid_run: Callable[[str, int, str], bool] | None = None,
-                 trajectories: bool = True):
+                 trajectories: bool = True, limits: dict | None = None):
         """``valid_run(algo, run, seed_text)`` says whether a stored run row belongs to the protocol.
 
         ``trajectories``: whether to write the trajectory CSVs (``kac-bench
         --trajectories``; they are the bulk of a folder: ~1.5 MB per
-        algorithm on the cart-pole).
+        algorithm on the cart-pole). ``limits``: the protocol's ``params``, whose
+        caps the stored rows are cross-checked against on resume
+        (:mod:`kac_gym.benchmarks.csv_agreement`; None: not cross-checked).
         """
+        self.limits = limits
         self.out_dir = Path(out_dir)
         self.spec = spec
         self.trajectories = trajectories
@@ -461,6 +465,9 @@ class ResultsStore:
         self._trials = self.trials_log.load(keep=lambda r: (r[0], r[1]) in done_keys)
         check_rows(self.trials_log.path, self.spec.trial_columns, self._trials)
         self._drop_incomplete_runs(i_algo, i_key)
+        if self.limits is not None:  # columns that must agree, and the protocol's caps
+            check_agreement(self.runs_log.path, self.spec.run_columns, self._runs,
+                            self.spec.trial_columns, self._trials, self.spec.trial_key, self.limits)
         for algo in {r[i_algo] for r in self._runs}:
             self._best_trajectory[algo] = self._stored_trajectory_rank(algo)
         return {(r[i_algo], int(r[i_run])) for r in self._runs}

@@ -81,11 +81,12 @@ def run_sweep_job(job: SweepJob, params: dict) -> RunResult:
 class SweepStore:
     """One ``ResultsStore`` per cell behind the interface ``run_jobs`` uses."""
 
-    def __init__(self, out: Path, spec, cells: dict[str, Cell], runs: int, base_seed: int):
+    def __init__(self, out: Path, spec, cells: dict[str, Cell], runs: int, base_seed: int,
+                 limits: dict | None = None):
         from kac_gym.benchmarks.execution import protocol_run
 
         self.stores = {key: ResultsStore(out / "cells" / key, spec,
-                                         protocol_run([cell.algo], runs, base_seed))
+                                         protocol_run([cell.algo], runs, base_seed), limits=limits)
                        for key, cell in cells.items()}
 
     def open(self) -> set[tuple[str, str, int]]:
@@ -324,7 +325,7 @@ def execute_sweep(config: SweepConfig, args, out: Path):
     if not resuming:  # a new sweep: config.json before any result
         record_config(out, "sweep", record, runtime)
     spec = output_spec(config.protocol)
-    store = SweepStore(out, spec, cells, config.runs, args.seed)
+    store = SweepStore(out, spec, cells, config.runs, args.seed, limits=config.params)
     done = store.open()
     check_commit(out, recorded, len(done), len(cells) * config.runs - len(done),
                  getattr(args, "allow_commit_change", False))

@@ -1,0 +1,130 @@
+"""Cross-checks of the run and trial CSV columns that must agree, checked on resume.
+
+:mod:`kac_gym.benchmarks.csv_columns` checks each cell alone; a hand edit
+can still leave well-formed but impossible rows (``success`` flipped to
+``True`` on a run that used up its trials, ``env_steps`` of ``10**30``, a
+trial longer than the step cap) that would be counted as results. Before
+anything is counted, every finished run is checked against its own trial
+rows and against the protocol's limits (``limits``: the table's ``params``,
+which hold the caps the runs were made with):
+
+- every trial's ``steps`` is between 1 and the step cap (``success_steps``,
+  ``max_steps`` or ``episode_steps``), and the run's ``env_steps`` is the
+  sum of its trials' steps;
+- ``env_steps`` is at most the step budget (``budget``, where there is one);
+- cart-pole (``max_trials``): ``trials`` is at most ``max_trials``; a run
+  that did not succeed used all of them; a run that succeeded ended with a
+  trial of exactly ``success_steps`` steps;
+- acrobot (``trials``): a run has exactly ``trials`` trials; ``successes`` is
+  the number of its successful trial rows; an unsuccessful trial lasted the
+  whole ``max_steps`` (the acrobot can not fail early);
+- the ``success`` column of a run with per-trial ``success`` cells says
+  whether one of them succeeded, and ``success_trial`` (where stored) names
+  the first one, empty if none did.
+
+:func:`check_agreement` raises
+:class:`~kac_gym.benchmarks.csv_columns.CsvRowsInvalid` naming the file, the
+run row (its line among the data rows, its algorithm and run) and what
+disagrees: resuming stops, nothing is counted or rewritten.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from pathlib import Path
+
+from kac_gym.benchmarks.csv_columns import SHOWN, CsvRowsInvalid
+
+__all__ = ["check_agreement", "run_problems"]
+
+#: the params keys that cap one trial's steps, in the order looked up
+STEP_CAP_KEYS = ("success_steps", "max_steps", "episode_steps")
+
+
+def _step_cap(limits: dict) -> int | None:
+    """The largest number of steps of one trial, or None if the protocol has none."""
+    for key in STEP_CAP_KEYS:
+        if isinstance(limits.get(key), int):
+            return limits[key]
+    return None
+
+
+def run_problems(run: dict[str, str], trials: list[dict[str, str]], limits: dict) -> list[str]:
+    """What disagrees in one finished run (its row, its trial rows in trial order), as phrases."""
+    problems = []
+    cap = _step_cap(limits)
+    steps = [int(t["steps"]) for t in trials if "steps" in t]
+    if cap is not None:
+        longest = max(steps, default=1)
+        if longest > cap or min(steps, default=1) < 1:
+            problems.append(f"a trial of {longest if longest > cap else min(steps)} steps "
+                            f"(the cap is 1 to {cap})")
+    if "env_steps" in run:
+        env_steps = int(run["env_steps"])
+        if len(steps) == len(trials) and trials and env_steps != sum(steps):
+            problems.append(f"env_steps={env_steps} but its trials' steps add up to {sum(steps)}")
+        budget = limits.get("budget")
+        if isinstance(budget, int) and env_steps > budget:
+            problems.append(f"env_steps={env_steps} is over the budget of {budget}")
+    n = int(run["trials"]) if "trials" in run else len(trials)
+    if isinstance(limits.get("max_trials"), int):  # the cart-pole table
+        if n > limits["max_trials"]:
+            problems.append(f"trials={n} is over max_trials={limits['max_trials']}")
+        if run.get("success") == "False" and n != limits["max_trials"]:
+            problems.append(f"success=False after trials={n}, but a run that never succeeds "
+                            f"runs all max_trials={limits['max_trials']}")
+        if run.get("success") == "True" and cap is not None and steps and steps[-1] != cap:
+            problems.append(f"success=True but its last trial lasted {steps[-1]} steps, "
+                            f"not success_steps={cap}")
+    if isinstance(limits.get("trials"), int) and n != limits["trials"]:  # the acrobot table
+        problems.append(f"trials={n} but every run has {limits['trials']} trials")
+    hits = [i for i, t in enumerate(trials, start=1) if t.get("success") == "True"]
+    if "successes" in run and int(run["successes"]) != len(hits):
+        problems.append(f"successes={run['successes']} but {len(hits)} of its trial rows succeed")
+    if "success" in run and trials and "success" in trials[0]:
+        if (run["success"] == "True") != bool(hits):
+            problems.append(f"success={run['success']} but {len(hits)} of its trial rows succeed")
+        if "success_trial" in run and run["success_trial"] != (str(hits[0]) if hits else ""):
+            problems.append(f"success_trial={run['success_trial']!r} but its first successful "
+                            f"trial is {hits[0] if hits else 'none'}")
+    if limits.get("env") == "cartpole" or "max_trials" in limits:
+        short = [i for i, t in enumerate(trials, start=1)
+                 if t.get("success") == "True" and cap is not None and int(t["steps"]) != cap]
+        if short:
+            problems.append(f"trial {short[0]} succeeds in fewer than {cap} steps")
+    if "trials" in limits and cap is not None:  # acrobot: only the goal ends a trial early
+        early = [i for i, t in enumerate(trials, start=1)
+                 if t.get("success") == "False" and int(t["steps"]) != cap]
+        if early:
+            problems.append(f"trial {early[0]} failed after {trials[early[0] - 1]['steps']} "
+                            f"steps, before max_steps={cap}")
+    return problems
+
+
+def check_agreement(path: Path, run_columns: list[str], runs: list[list[str]],
+                    trial_columns: list[str], trials: list[list[str]], trial_key: str,
+                    limits: dict) -> None:
+    """Raise :class:`CsvRowsInvalid` if a run row of ``path`` disagrees with its trials or the limits.
+
+    ``runs`` and ``trials`` are the rows already checked cell by cell, in file
+    order; trial rows are matched to their run by (algorithm, ``trial_key``).
+    """
+    by_run = defaultdict(list)
+    for row in trials:
+        by_run[(row[0], row[1])].append(dict(zip(trial_columns, row)))
+    order = "trial" if "trial" in trial_columns else None
+    bad = []
+    for number, row in enumerate(runs, start=1):
+        run = dict(zip(run_columns, row))
+        mine = by_run.get((run["algo"], run[trial_key]), [])
+        if order:
+            mine.sort(key=lambda t: int(t[order]))
+        problems = run_problems(run, mine, limits)
+        if problems:
+            bad.append(f"row {number} ({run['algo']} run {run['run']}): {'; '.join(problems)}")
+    if bad:
+        more = f" (and {len(bad) - SHOWN} more)" if len(bad) > SHOWN else ""
+        raise CsvRowsInvalid(
+            f"{path} has {len(bad)} run row(s) that disagree with their trials or the protocol's "
+            f"limits, so they can not be counted: {'; '.join(bad[:SHOWN])}{more}; fix or delete "
+            f"those rows (kac-bench runs them again) or choose another --out")
