@@ -291,3 +291,22 @@ def test_a_small_file_declaring_a_large_agent_is_refused_before_allocating(kac_m
     members["arrays/w.npy"] = npy_bytes(np.zeros(2**24))  # a w of the declared size, but no v
     with pytest.raises(CorruptModelError, match=r"arrays/v.npy.*is missing"):
         _load_bytes(build_zip({**missing, "arrays/w.npy": members["arrays/w.npy"]}))
+
+
+@pytest.mark.parametrize("algo", ["fast-ahc", "kac"])
+def test_declared_P_is_checked_before_allocating(algo):
+    """critic_cells = 8192 in a tiny file allocated P (512 MiB) before it was refused (issue 30, case 10)."""
+    import tracemalloc
+
+    members = edit_data(saved_members(algo, steps=10),
+                        lambda d: d["hyperparameters"].update(critic_cells=8192))
+    raw = build_zip(members)
+    tracemalloc.start()
+    try:
+        with pytest.raises(CorruptModelError, match="declares") as info:
+            _load_bytes(raw)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert info.value.member == "arrays/P.npy"
+    assert peak < 64 * 2**20, peak

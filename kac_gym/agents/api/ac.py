@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from kac_gym.agents.api.base_agent import BaseAgent, register_agent_class
-from kac_gym.agents.api.validation import check_choice, check_float
+from kac_gym.agents.api.validation import check_choice, check_float, if_missing
 from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.api.params_doc import document_common_params
 
@@ -48,7 +48,7 @@ class ACAgent(BaseAgent):
     def _validate_own(self, h: dict) -> None:
         h["critic_lr"] = check_float("critic_lr", h["critic_lr"], 0.0, math.inf, low_open=True)
         h["lam"] = check_float("lam", h["lam"], 0.0, 1.0, low_open=False)
-        h["objective"] = check_choice("objective", h.get("objective") or "td", ("td", "residual"))
+        h["objective"] = check_choice("objective", if_missing(h, "objective", "td"), ("td", "residual"))
 
     @property
     def critic_kind(self) -> CriticKind:

@@ -16,6 +16,7 @@ agents:
 
 from __future__ import annotations
 
+import numbers
 import time
 
 import numpy as np
@@ -24,6 +25,7 @@ from kac_gym.agents.api.base_agent import register_agent_class, seeded_streams
 from kac_gym.agents.loops.fused_loop import protocol_params, run_trials_kernel, trial_buffers
 from kac_gym.agents.api.kac import KACAgent
 from kac_gym.agents.api.trials import TrialsResult, reset_distribution, trial_protocol
+from kac_gym.agents.api.validation import if_missing
 from kac_gym.agents.limits import MAX_STEPS, MAX_TRIALS, check_int
 from kac_gym.jit import ensure_compiled
 
@@ -48,8 +50,10 @@ class FrozenAgent(KACAgent):
                          **kwargs)
 
     def _validate_own(self, h: dict) -> None:
-        if (h["alpha"] != 0.0 or h["beta"] != 0.0 or h["covariance"] != "diagonal"
-                or h.get("lam") or h.get("process_noise")):
+        zero = [h["beta"], if_missing(h, "lam", 0.0), if_missing(h, "process_noise", 0.0)]
+        if (h["alpha"] != 0.0 or h["covariance"] != "diagonal"
+                or not all(isinstance(x, numbers.Real) and not isinstance(x, bool) and x == 0
+                           for x in zero)):
             raise ValueError("FrozenAgent needs alpha = 0, beta = 0, covariance = 'diagonal', "
                              "lam = 0 and process_noise = 0")
         h["beta"] = 0.0

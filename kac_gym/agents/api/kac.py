@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from kac_gym.agents.api.base_agent import BaseAgent, register_agent_class
-from kac_gym.agents.api.validation import check_choice, check_float
+from kac_gym.agents.api.validation import check_choice, check_float, if_missing
 from kac_gym.agents.api.generic_preset import FULL_P_MAX_CELLS
 from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.limits import check_full_covariance_cells
@@ -66,9 +66,9 @@ class KACAgent(BaseAgent):
 
     def _validate_own(self, h: dict) -> None:
         h["beta"] = check_float("beta", h["beta"], 0.0, math.inf, low_open=True)
-        h["covariance"] = check_choice("covariance", h.get("covariance") or "full", COVARIANCES)
-        h["lam"] = check_float("lam", h.get("lam") or 0.0, 0.0, 1.0, low_open=False)
-        h["process_noise"] = check_float("process_noise", h.get("process_noise") or 0.0, 0.0, math.inf,
+        h["covariance"] = check_choice("covariance", if_missing(h, "covariance", "full"), COVARIANCES)
+        h["lam"] = check_float("lam", if_missing(h, "lam", 0.0), 0.0, 1.0, low_open=False)
+        h["process_noise"] = check_float("process_noise", if_missing(h, "process_noise", 0.0), 0.0, math.inf,
                                           low_open=False)
 
     @property

@@ -170,16 +170,21 @@ CHECKED_BYTES = 2**20
 
 
 def check_declared_weights(model, agent) -> None:
-    """Refuse a file whose ``w`` / ``v`` are smaller than the agent it declares, before that agent is allocated.
+    """Refuse a file whose ``w`` / ``v`` / ``P`` are smaller than the agent it declares, before that agent is allocated.
 
     Called by ``_setup`` once the hyperparameters passed their checks and
     caps and the CMACs are built, before the weights are allocated: the
-    sizes the agent needs (``w``: D x N_a, ``v``: N_c) against the sizes the
-    zip directory declares, so a small file that declares a large agent
-    costs nothing. Arrays below :data:`CHECKED_BYTES` are left to the
-    header checks of ``read_into`` (which name a wrong dtype or shape).
+    sizes the agent needs (``w``: D x N_a, ``v``: N_c, and for a full-P
+    critic ``P``: N_c x N_c) against the sizes the zip directory declares,
+    so a small file that declares a large agent costs nothing. Arrays below
+    :data:`CHECKED_BYTES` are left to the header checks of ``read_into``
+    (which name a wrong dtype or shape).
     """
-    for name, count in (("w", agent.action_dim * agent.actor_cmac.num_cells), ("v", agent.critic_cmac.num_cells)):
+    n_critic = agent.critic_cmac.num_cells
+    needed = [("w", agent.action_dim * agent.actor_cmac.num_cells), ("v", n_critic)]
+    if CriticKind(agent.critic_kind).full_covariance:
+        needed.append(("P", n_critic * n_critic))
+    for name, count in needed:
         if 8 * count < CHECKED_BYTES:
             continue
         size = model.declared_size(name)

@@ -11,7 +11,18 @@ import numpy as np
 from kac_gym.agents.limits import MAX_TIMESTEPS, check_int
 
 __all__ = ["check_box", "check_choice", "check_float", "check_timesteps", "finite_observation",
-           "resolve_ranges"]
+           "if_missing", "resolve_ranges"]
+
+
+def if_missing(h: dict, name: str, default):
+    """``h[name]``, or ``default`` if it is missing or None (a model file saved before the option).
+
+    Only a missing value takes the default: a wrong-typed value that happens to
+    be falsy (``{}``, ``''``, ``0``, ``[]``) is returned as it is, for the
+    caller's type check to refuse.
+    """
+    value = h.get(name)
+    return default if value is None else value
 
 
 def check_float(name: str, value, low: float, high: float, low_open: bool, high_open: bool = False) -> float:
