@@ -29,8 +29,13 @@ def test_reset_bounds_in_range_start_inside_the_observation_space(env_id, limit)
     env = gym.make(env_id)
     assert limit == pytest.approx(float(env.observation_space.high.min()), rel=1e-7)
     limit = float(env.observation_space.high.min())  # the float32 bound
+    start = limit
+    if env_id == "KACAcrobot-v0":  # +-pi allows a start at the goal (issue 30, case 4)
+        with pytest.raises(ValueError, match="allow a start at the goal"):
+            env.reset(seed=0, options={"low": -limit, "high": limit})
+        start = 2.5
     for seed in range(20):
-        obs, _ = env.reset(seed=seed, options={"low": -limit, "high": limit})
+        obs, _ = env.reset(seed=seed, options={"low": -start, "high": start})
         assert env.observation_space.contains(obs), obs
     with pytest.raises(ValueError, match="must be within"):
         env.reset(options={"low": -1e300, "high": 1e300})

@@ -184,6 +184,7 @@ def run_table(protocol, args):
     """
     from kac_gym.atomic_write import write_frame_atomic
     from kac_gym.benchmarks import checks, execution, store
+    from kac_gym.benchmarks.csv_agreement import PREFIXES as AGREEMENT_PREFIXES
     from kac_gym.benchmarks.text_table import wrap
 
     request = checks.check_table(args, protocol)
@@ -213,7 +214,7 @@ def run_table(protocol, args):
     file_algos = table.file_algos or table.algos
     results = store.ResultsStore(out, table.spec, execution.protocol_run(
         file_algos, table.protocol["runs"], args.seed), trajectories=args.trajectories,
-        limits=table.params)
+        limits=table.params if table.spec.prefix in AGREEMENT_PREFIXES else None)
     try:
         done = results.open()
     except store.CsvHeaderMismatch as exc:

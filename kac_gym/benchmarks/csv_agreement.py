@@ -4,8 +4,9 @@
 can still leave well-formed but impossible rows (``success`` flipped to
 ``True`` on a run that used up its trials, ``env_steps`` of ``10**30``, a
 trial longer than the step cap) that would be counted as results. Before
-anything is counted, every finished run is checked against its own trial
-rows and against the protocol's limits (``limits``: the table's ``params``,
+anything is counted, every finished run of the built-in table protocols
+(:data:`PREFIXES`) is checked against its own trial rows and against the
+protocol's limits (``limits``: the table's ``params``,
 which hold the caps the runs were made with):
 
 - every trial's ``steps`` is between 1 and the step cap (``success_steps``,
@@ -35,7 +36,11 @@ from pathlib import Path
 
 from kac_gym.benchmarks.csv_columns import SHOWN, CsvRowsInvalid
 
-__all__ = ["check_agreement", "run_problems"]
+__all__ = ["PREFIXES", "check_agreement", "run_problems"]
+
+#: the file prefixes of the protocols whose columns mean what these checks assume (a protocol
+#: added elsewhere may use ``env_steps`` or ``steps`` otherwise)
+PREFIXES = ("cartpole", "acrobot", "sb3_cartpole", "sb3_acrobot")
 
 #: the params keys that cap one trial's steps, in the order looked up
 STEP_CAP_KEYS = ("success_steps", "max_steps", "episode_steps")

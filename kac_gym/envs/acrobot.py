@@ -19,6 +19,7 @@ from gymnasium import spaces
 
 from kac_gym.envs.acrobot_dynamics import GOAL_MODES, INTEGRATOR_MODES, acrobot_step, make_acrobot_params
 from kac_gym.envs.kernel_env import KernelEnv
+from kac_gym.envs.acrobot_start import check_goal_free_bounds
 from kac_gym.envs.validation import ACROBOT_CONSTANTS, check_positive_finite, reset_bounds, validate_constants
 
 
@@ -85,7 +86,9 @@ class KACAcrobotEnv(KernelEnv):
     "high": h})`` adds ``uniform(l, h)`` noise to each of the four variables
     (scalars; a missing bound is 0; ``l > h`` raises ``ValueError``; each
     bound must lie within +-pi, the angles' range, so the first observation
-    is inside the observation space and no start is past the goal). The
+    is inside the observation space; bounds that allow a start at the goal,
+    or one step from it whatever the action, raise ``ValueError``:
+    :mod:`kac_gym.envs.acrobot_start`). The
     internal state ``env.unwrapped.state`` (float64, observation layout) may be
     set before ``step``.
 
@@ -218,6 +221,7 @@ class KACAcrobotEnv(KernelEnv):
         self.state = np.zeros(4, dtype=np.float64)
         if options is not None and ("low" in options or "high" in options):
             low, high = reset_bounds(options, 0.0, 0.0, self.observation_space)
+            check_goal_free_bounds(self.params, low, high)
             self.state = self.state + self.np_random.uniform(low=low, high=high, size=(4,))
         return self._after_reset()
 
