@@ -85,6 +85,7 @@ def tune_command(args):
     """``kac-bench tune``: check, open or resume the study, run the remaining trials, write the records."""
     from kac_gym.benchmarks import checks, store
     from kac_gym.benchmarks.tune.objective import MAX_SEEDS_PER_STUDY, selection_seeds, tune_eval_seeds
+    from kac_gym.benchmarks.tune.storage import check_folder_study
 
     checks.require_positive(trials=args.trials, budget=args.budget, eval_every=_eval_every(args),
                             eval_episodes=args.eval_episodes, selection_seeds=args.selection_seeds)
@@ -124,6 +125,7 @@ def tune_command(args):
         store.check_config(out, "tune", protocol)
     except store.ConfigMismatch as exc:
         raise UsageError(str(exc)) from exc
+    check_folder_study(out, STORAGE_FILE, STUDY_NAME)  # this folder's study, or refused before any write
     store.record_config(out, "tune", protocol, {"trials": args.trials})
     study = _open_study(out, args)
     _run_trials(study, setup, space, args, protocol["baseline"])
@@ -177,12 +179,15 @@ def _open_study(out: Path, args):
     """The study of the folder (created, or loaded to resume); interrupted trials marked failed."""
     import optuna
 
+    from kac_gym.benchmarks.tune.storage import storage_errors
+
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     storage = f"sqlite:///{(out / STORAGE_FILE).resolve()}"
     pruner = optuna.pruners.MedianPruner(n_startup_trials=args.startup_trials,
                                          n_warmup_steps=max(0, args.budget // 4 - 1))
-    study = optuna.create_study(storage=storage, study_name=STUDY_NAME, direction="maximize",
-                                pruner=pruner, load_if_exists=True)
+    with storage_errors(out / STORAGE_FILE):  # checked by check_folder_study; a last line of defence
+        study = optuna.create_study(storage=storage, study_name=STUDY_NAME, direction="maximize",
+                                    pruner=pruner, load_if_exists=True)
     stale = [t for t in study.get_trials(deepcopy=False) if t.state == optuna.trial.TrialState.RUNNING]
     for trial in stale:  # we hold the folder's lock: nobody else runs them
         study.tell(trial.number, state=optuna.trial.TrialState.FAIL)
