@@ -14,7 +14,7 @@ BENCH = ROOT / "kac_gym" / "benchmarks"
 
 #: the modules of ``kac-bench cartpole``'s data path, in the order it enters them
 CARTPOLE_ROUTE = ["cli", "checks", "protocols.cartpole", "execution", "store", "statistics", "plots",
-                  "text_table", "csv_agreement", "csv_columns", "interrupts"]
+                  "text_table", "csv_agreement", "csv_columns", "bounded_read", "interrupts"]
 
 
 def _modules() -> dict[str, Path]:

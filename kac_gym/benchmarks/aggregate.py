@@ -101,8 +101,13 @@ class GymFolder:
 
 def _read_csv(path: Path, columns) -> pd.DataFrame:
     """A CSV with at least ``columns``, else ``AggregateError`` naming the file."""
+    from kac_gym.benchmarks.bounded_read import CAPS, FileRefused, check_file
+
     try:
+        check_file(path, CAPS["csv"], "the CSV")  # a FIFO or /dev/zero is refused before pandas reads it
         frame = pd.read_csv(path)
+    except FileRefused as exc:
+        raise AggregateError(str(exc)) from None
     except (ValueError, UnicodeDecodeError) as exc:  # ParserError, EmptyDataError
         reason = " ".join(str(exc).split())  # one line
         raise AggregateError(f"{path} is not a kac-bench CSV ({reason})") from exc

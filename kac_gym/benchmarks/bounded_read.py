@@ -20,7 +20,7 @@ import os
 import stat
 from pathlib import Path
 
-__all__ = ["CAPS", "FileRefused", "read_bytes", "read_text"]
+__all__ = ["CAPS", "FileRefused", "check_file", "read_bytes", "read_text"]
 
 #: the size cap of each kind of file kac-bench reads, in bytes
 CAPS = {"settings": 2**20, "config": 64 * 2**20, "csv": 2 * 2**30}
@@ -40,6 +40,35 @@ def _kind(mode: int) -> str:
     return "not a regular file"
 
 
+def _refusal(path: Path, st: os.stat_result, cap: int, what: str) -> FileRefused | None:
+    """Why the opened file ``st`` may not be read, or None."""
+    if not stat.S_ISREG(st.st_mode):
+        return FileRefused(f"{what} {str(path)!r} is {_kind(st.st_mode)}; kac-bench reads regular "
+                           f"files only")
+    if st.st_size > cap:
+        return FileRefused(f"{what} {str(path)!r} has {st.st_size} bytes, more than the cap of "
+                           f"{cap} bytes")
+    return None
+
+
+def check_file(path, cap: int, what: str = "file") -> int:
+    """The size of the regular file ``path`` if it is at most ``cap``, else :class:`FileRefused` (no read).
+
+    For a reader that must open the file itself (pandas): the file's type and
+    size are checked on the opened, resolved file.
+    """
+    path = Path(path)
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    try:
+        st = os.fstat(fd)
+    finally:
+        os.close(fd)
+    refusal = _refusal(path, st, cap, what)
+    if refusal is not None:
+        raise refusal
+    return st.st_size
+
+
 def read_bytes(path, cap: int, what: str = "file") -> bytes:
     """The bytes of the regular file ``path`` (at most ``cap``), else :class:`FileRefused`.
 
@@ -49,13 +78,9 @@ def read_bytes(path, cap: int, what: str = "file") -> bytes:
     path = Path(path)
     fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     try:
-        st = os.fstat(fd)
-        if not stat.S_ISREG(st.st_mode):
-            raise FileRefused(f"{what} {str(path)!r} is {_kind(st.st_mode)}; kac-bench reads regular "
-                              f"files only")
-        if st.st_size > cap:
-            raise FileRefused(f"{what} {str(path)!r} has {st.st_size} bytes, more than the cap of "
-                              f"{cap} bytes")
+        refusal = _refusal(path, os.fstat(fd), cap, what)
+        if refusal is not None:
+            raise refusal
         os.set_blocking(fd, True)
         chunks, size = [], 0
         while size <= cap:

@@ -278,6 +278,7 @@ def check_plot_inputs(out: Path) -> None:
     Names the file at fault (pandas would raise a bare ``UnicodeDecodeError``).
     """
     from kac_gym.benchmarks import store
+    from kac_gym.benchmarks.bounded_read import CAPS, FileRefused, read_bytes
 
     if (out / "config.json").exists():
         try:
@@ -286,7 +287,9 @@ def check_plot_inputs(out: Path) -> None:
             raise UsageError(str(exc)) from exc
     for path in sorted([*out.glob("*.csv"), *out.glob("cells/*/*.csv")]):
         try:
-            path.read_bytes().decode("utf-8")
+            read_bytes(path, CAPS["csv"], "the CSV").decode("utf-8")
+        except FileRefused as exc:
+            raise UsageError(str(exc)) from None
         except UnicodeDecodeError as exc:
             raise UsageError(f"{path} is not UTF-8 text ({exc}); plot only folders written by "
                              f"kac-bench") from exc

@@ -50,6 +50,7 @@ import numpy as np
 
 from kac_gym.atomic_write import (write_bytes_atomic, write_frame_atomic, write_json_atomic,
                                   write_text_atomic)
+from kac_gym.benchmarks.bounded_read import CAPS, FileRefused, read_text
 from kac_gym.benchmarks.csv_agreement import check_agreement
 from kac_gym.benchmarks.csv_columns import CsvRowsInvalid, check_rows  # noqa: F401 (re-exported)
 
@@ -225,7 +226,9 @@ def load_config(out_dir: Path) -> dict:
                 f"(or restore config.json)")
         return {"format": CONFIG_FORMAT, "commands": {}}
     try:
-        config = json.loads(path.read_text(encoding="utf-8"))
+        config = json.loads(read_text(path, CAPS["config"], "config.json"))
+    except FileRefused as exc:
+        raise ConfigMismatch(f"{exc}; use another --out") from None
     except (ValueError, RecursionError) as exc:  # JSONDecodeError, UnicodeDecodeError
         raise ConfigMismatch(f"{path} is not valid UTF-8 JSON ({exc}); use another --out") from exc
     valid = (isinstance(config, dict) and config.get("format") == CONFIG_FORMAT
@@ -325,7 +328,9 @@ class CsvLog:
             write_text_atomic(self.path, _format_rows([self.columns]))
             return []
         try:
-            text = self.path.read_text(encoding="utf-8")
+            text = read_text(self.path, CAPS["csv"], "the results CSV")
+        except FileRefused as exc:
+            raise CsvHeaderMismatch(str(exc)) from None
         except UnicodeDecodeError as exc:
             raise CsvHeaderMismatch(f"{self.path} is not UTF-8 text ({exc})") from None
         rows, dropped = self._parse(text)
@@ -519,10 +524,10 @@ class ResultsStore:
         if not self.spec.state_columns or not path.exists():
             return None
         try:
-            lines = path.read_text(encoding="utf-8").splitlines()
+            lines = read_text(path, CAPS["csv"], "the trajectory CSV").splitlines()
             first = dict(zip(lines[0].split(","), lines[1].split(",")))
             return (first["success"] != "True", int(first["run"]))
-        except (IndexError, KeyError, ValueError):  # short or malformed: the next run replaces it
+        except (IndexError, KeyError, ValueError, FileRefused):  # short or malformed: the next run replaces it
             return None
 
     def record(self, result: RunResult) -> None:

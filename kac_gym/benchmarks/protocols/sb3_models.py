@@ -30,9 +30,13 @@ def default_path() -> Path:
 
 def load_hyperparams(env: str, algos: list[str], path: str | None = None) -> dict:
     """``{algo: kwargs}`` for ``env``; raises ``HyperparamsError`` naming what is missing."""
+    from kac_gym.benchmarks.bounded_read import CAPS, FileRefused, read_text
+
     file = Path(path) if path else default_path()
     try:
-        table = tomllib.loads(file.read_text(encoding="utf-8"))
+        table = tomllib.loads(read_text(file, CAPS["settings"], "the SB3 hyperparameter file"))
+    except FileRefused as exc:
+        raise HyperparamsError(str(exc)) from None
     except UnicodeDecodeError as exc:
         raise HyperparamsError(f"{file} is not UTF-8 text: {exc}") from exc
     except OSError as exc:

@@ -259,9 +259,12 @@ def _int_option(raw: dict, key: str, default: int) -> int:
 
 def _read_toml(path: str) -> dict:
     """The parsed sweep file, within the size and nesting caps (``UsageError`` otherwise)."""
+    from kac_gym.benchmarks.bounded_read import FileRefused, read_bytes
+
     try:
-        with open(path, "rb") as fh:
-            data = fh.read(MAX_SWEEP_FILE_BYTES + 1)
+        data = read_bytes(path, MAX_SWEEP_FILE_BYTES, "sweep file")
+    except FileRefused as exc:
+        raise UsageError(str(exc)) from None
     except OSError as exc:
         raise UsageError(f"cannot read sweep file {path!r} ({exc.strerror or exc})") from exc
     if len(data) > MAX_SWEEP_FILE_BYTES:
