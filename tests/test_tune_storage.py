@@ -131,3 +131,9 @@ def test_cli_refuses_an_emptied_study_and_a_shared_one(tmp_path, capsys):
     (other / "study.db").symlink_to(tmp_path / "c.db")
     assert "symbolic link" in usage_error(capsys, *TINY, "--trials", 2, "--out", other)
     assert not (other / "config.json").exists()   # refused before anything is written
+
+
+def test_failed_attribute_matches_the_command():
+    from kac_gym.benchmarks.tune import run, storage
+
+    assert storage.FAILED_ATTR == run.FAILED_ATTR

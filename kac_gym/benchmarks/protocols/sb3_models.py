@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from kac_gym.benchmarks.protocols.sb3_settings import settings_problem
+
 SB3_ALGOS = ("sac", "td3", "ddpg", "ppo", "a2c")
 OFF_POLICY_ALGOS = ("sac", "td3", "ddpg")   # ~100x slower per step than PPO / A2C here
 FILE_NAME = "sb3_hyperparams.toml"
@@ -55,6 +57,10 @@ def load_hyperparams(env: str, algos: list[str], path: str | None = None) -> dic
         if noise is not None and noise not in NOISE_TYPES:
             raise HyperparamsError(f"{file} [{env}.{algo}]: noise_type must be one of "
                                    f"{NOISE_TYPES}, not {noise!r}")
+        own = () if env in ("cartpole", "acrobot") else ("normalize",)  # kac-bench gym's VecNormalize
+        problem = settings_problem(algo, kwargs, own)  # keys and ranges, before SB3 sees them
+        if problem:
+            raise HyperparamsError(f"{file} [{env}.{algo}]: {problem}")
     return result
 
 

@@ -49,6 +49,8 @@ OPTUNA_TABLES = frozenset({"studies", "trials", "trial_values", "trial_params",
 MAX_VALUE = 1e15
 #: largest tune_trials.csv read (a study's trial log: one short line per trial)
 TRIALS_CSV_CAP = 64 * 2**20
+#: the user attribute of a counted failed trial (``tune.run.FAILED_ATTR``; a test keeps them equal)
+FAILED_ATTR = "failed"
 #: how many bad trials an error names
 SHOWN = 3
 
@@ -179,8 +181,6 @@ def _inspect_open(con: sqlite3.Connection, study_name: str) -> tuple[str, int]:
 
 
 def _failed_attr(con: sqlite3.Connection, tid: int) -> bool:
-    from kac_gym.benchmarks.tune.run import FAILED_ATTR
-
     return con.execute("SELECT 1 FROM trial_user_attributes WHERE trial_id = ? AND key = ?",
                        (tid, FAILED_ATTR)).fetchone() is not None
 
