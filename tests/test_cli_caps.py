@@ -13,7 +13,7 @@ from kac_gym.benchmarks.checks import FLOAT_RANGES, OPTION_CAPS
 from kac_gym.benchmarks.cli import build_parser
 
 ROOT = Path(__file__).resolve().parent.parent
-COMMANDS = [*protocols.TABLES, "throughput", "sweep", "energy", "plot", "aggregate"]
+COMMANDS = [*protocols.TABLES, "throughput", "sweep", "energy", "plot", "aggregate", "tune"]
 
 
 def _numeric_options():
@@ -61,6 +61,8 @@ def test_one_above_each_cap_is_a_usage_error(tmp_path, capsys, command, dest, op
     argv = {"sweep": ["sweep", sweep_file], "plot": ["plot", tmp_path]}.get(command, [command])
     if command in ("sb3", "gym"):
         argv += ["--env", "Pendulum-v1" if command == "gym" else "cartpole"]
+    if command == "tune":
+        argv += ["--env", "Pendulum-v1", "--algo", "kac", "--trials", "1"]
     err = usage_error(capsys, *argv, option, value, "--out", tmp_path / "out", "--quiet")
     assert message in err, err
 
