@@ -81,3 +81,13 @@ def test_acrobot_folder_with_huge_env_steps_is_refused(tmp_path, capsys):
     _edit_cell(runs, 1, "env_steps", "1" + "0" * 30)
     err = usage_error(capsys, *TINY_ACROBOT, "--algos", "kac", "--workers", 1, "--out", tmp_path)
     assert "row 1 (kac run 0)" in err and "add up to" in err
+
+
+def test_a_cell_over_the_csv_field_limit_is_a_usage_error(tmp_path, capsys):
+    """A 200,000-byte cell raised _csv.Error (field larger than field limit) as a traceback (issue 30, case 15)."""
+    run_cli(*TINY_CARTPOLE, "--algos", "kac", "--workers", 1, "--out", tmp_path)
+    trials = tmp_path / "cartpole_trials.csv"
+    with trials.open("a") as f:
+        f.write(f'kac,0,99,"{"9" * 200_000}"\n')
+    err = usage_error(capsys, *TINY_CARTPOLE, "--algos", "kac", "--workers", 1, "--out", tmp_path)
+    assert "cartpole_trials.csv, line" in err and "field larger than field limit" in err

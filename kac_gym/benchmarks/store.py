@@ -349,7 +349,12 @@ class CsvLog:
         if lines and not lines[-1].endswith("\n"):
             lines.pop()  # half-written last line
             dropped += 1
-        parsed = list(csv.reader(lines))
+        reader = csv.reader(lines)
+        try:
+            parsed = list(reader)
+        except csv.Error as exc:  # a cell over csv.field_size_limit() (131,072 bytes), a NUL byte
+            raise CsvRowsInvalid(f"{self.path}, line {reader.line_num}: {exc}; kac-bench writes no "
+                                 f"such line: fix or delete it or choose another --out") from None
         if not parsed or parsed[0] != self.columns:
             raise CsvHeaderMismatch(
                 f"{self.path} does not have the expected columns {self.columns}"
