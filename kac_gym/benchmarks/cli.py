@@ -212,6 +212,8 @@ def run_table(protocol, args):
         jobs = table.schedule(jobs)  # a list: fewer jobs than algos x runs when it drops some
         total = len(jobs)
     file_algos = table.file_algos or table.algos
+    if args.trajectories:
+        warn_trajectory_size(table)
     results = store.ResultsStore(out, table.spec, execution.protocol_run(
         file_algos, table.protocol["runs"], args.seed), trajectories=args.trajectories,
         limits=table.params if table.spec.prefix in AGREEMENT_PREFIXES else None)
@@ -270,6 +272,29 @@ def _plot_quietly(plot, out: Path) -> list[Path]:
     except MatplotlibMissing as exc:
         warnings.warn(f"{exc}; skipping plots", stacklevel=2)
         return []
+
+
+#: bytes of one trajectory CSV row (measured: 118 to 126 on both tasks), and the size above
+#: which --trajectories warns
+TRAJECTORY_ROW_BYTES, TRAJECTORY_WARN_BYTES = 128, 100 * 2**20
+
+
+def warn_trajectory_size(table) -> None:
+    """Warn when ``--trajectories`` may write a trajectory CSV over ``TRAJECTORY_WARN_BYTES``.
+
+    A trajectory is one trial: at most ``success_steps`` / ``max_steps`` + 1
+    rows of about ``TRAJECTORY_ROW_BYTES`` bytes, one file per algorithm.
+    """
+    steps = table.params.get("success_steps", table.params.get("max_steps"))
+    if not table.spec.state_columns or not isinstance(steps, int):
+        return
+    size = (steps + 1) * TRAJECTORY_ROW_BYTES
+    if size > TRAJECTORY_WARN_BYTES:
+        n = len(table.algos)
+        warnings.warn(f"--trajectories: each trajectory CSV may reach about {size / 2**20:,.0f} MiB "
+                      f"({steps + 1:,} rows of about {TRAJECTORY_ROW_BYTES} bytes), {n} file"
+                      f"{'' if n == 1 else 's'} (one per algorithm): up to "
+                      f"{n * size / 2**20:,.0f} MiB in all", stacklevel=2)
 
 
 def check_plot_inputs(out: Path) -> None:
