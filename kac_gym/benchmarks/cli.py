@@ -184,6 +184,7 @@ def run_table(protocol, args):
     """
     from kac_gym.atomic_write import write_frame_atomic
     from kac_gym.benchmarks import checks, execution, store
+    from kac_gym.benchmarks.csv_agreement import PREFIXES as AGREEMENT_PREFIXES
     from kac_gym.benchmarks.text_table import wrap
 
     request = checks.check_table(args, protocol)
@@ -211,8 +212,11 @@ def run_table(protocol, args):
         jobs = table.schedule(jobs)  # a list: fewer jobs than algos x runs when it drops some
         total = len(jobs)
     file_algos = table.file_algos or table.algos
+    if args.trajectories:
+        warn_trajectory_size(table)
     results = store.ResultsStore(out, table.spec, execution.protocol_run(
-        file_algos, table.protocol["runs"], args.seed), trajectories=args.trajectories)
+        file_algos, table.protocol["runs"], args.seed), trajectories=args.trajectories,
+        limits=table.params if table.spec.prefix in AGREEMENT_PREFIXES else None)
     try:
         done = results.open()
     except store.CsvHeaderMismatch as exc:
@@ -270,12 +274,36 @@ def _plot_quietly(plot, out: Path) -> list[Path]:
         return []
 
 
+#: bytes of one trajectory CSV row (measured: 118 to 126 on both tasks), and the size above
+#: which --trajectories warns
+TRAJECTORY_ROW_BYTES, TRAJECTORY_WARN_BYTES = 128, 100 * 2**20
+
+
+def warn_trajectory_size(table) -> None:
+    """Warn when ``--trajectories`` may write a trajectory CSV over ``TRAJECTORY_WARN_BYTES``.
+
+    A trajectory is one trial: at most ``success_steps`` / ``max_steps`` + 1
+    rows of about ``TRAJECTORY_ROW_BYTES`` bytes, one file per algorithm.
+    """
+    steps = table.params.get("success_steps", table.params.get("max_steps"))
+    if not table.spec.state_columns or not isinstance(steps, int):
+        return
+    size = (steps + 1) * TRAJECTORY_ROW_BYTES
+    if size > TRAJECTORY_WARN_BYTES:
+        n = len(table.algos)
+        warnings.warn(f"--trajectories: each trajectory CSV may reach about {size / 2**20:,.0f} MiB "
+                      f"({steps + 1:,} rows of about {TRAJECTORY_ROW_BYTES} bytes), {n} file"
+                      f"{'' if n == 1 else 's'} (one per algorithm): up to "
+                      f"{n * size / 2**20:,.0f} MiB in all", stacklevel=2)
+
+
 def check_plot_inputs(out: Path) -> None:
     """The folder's config.json is kac-bench's and its CSVs are UTF-8 text, else ``UsageError``.
 
     Names the file at fault (pandas would raise a bare ``UnicodeDecodeError``).
     """
     from kac_gym.benchmarks import store
+    from kac_gym.benchmarks.bounded_read import CAPS, FileRefused, read_bytes
 
     if (out / "config.json").exists():
         try:
@@ -284,7 +312,9 @@ def check_plot_inputs(out: Path) -> None:
             raise UsageError(str(exc)) from exc
     for path in sorted([*out.glob("*.csv"), *out.glob("cells/*/*.csv")]):
         try:
-            path.read_bytes().decode("utf-8")
+            read_bytes(path, CAPS["csv"], "the CSV").decode("utf-8")
+        except FileRefused as exc:
+            raise UsageError(str(exc)) from None
         except UnicodeDecodeError as exc:
             raise UsageError(f"{path} is not UTF-8 text ({exc}); plot only folders written by "
                              f"kac-bench") from exc

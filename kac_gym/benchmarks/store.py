@@ -50,6 +50,8 @@ import numpy as np
 
 from kac_gym.atomic_write import (write_bytes_atomic, write_frame_atomic, write_json_atomic,
                                   write_text_atomic)
+from kac_gym.benchmarks.bounded_read import CAPS, FileRefused, read_text
+from kac_gym.benchmarks.csv_agreement import check_agreement
 from kac_gym.benchmarks.csv_columns import CsvRowsInvalid, check_rows  # noqa: F401 (re-exported)
 
 if TYPE_CHECKING:  # for annotations only: the store never calls into execution
@@ -224,7 +226,9 @@ def load_config(out_dir: Path) -> dict:
                 f"(or restore config.json)")
         return {"format": CONFIG_FORMAT, "commands": {}}
     try:
-        config = json.loads(path.read_text(encoding="utf-8"))
+        config = json.loads(read_text(path, CAPS["config"], "config.json"))
+    except FileRefused as exc:
+        raise ConfigMismatch(f"{exc}; use another --out") from None
     except (ValueError, RecursionError) as exc:  # JSONDecodeError, UnicodeDecodeError
         raise ConfigMismatch(f"{path} is not valid UTF-8 JSON ({exc}); use another --out") from exc
     valid = (isinstance(config, dict) and config.get("format") == CONFIG_FORMAT
@@ -324,7 +328,9 @@ class CsvLog:
             write_text_atomic(self.path, _format_rows([self.columns]))
             return []
         try:
-            text = self.path.read_text(encoding="utf-8")
+            text = read_text(self.path, CAPS["csv"], "the results CSV")
+        except FileRefused as exc:
+            raise CsvHeaderMismatch(str(exc)) from None
         except UnicodeDecodeError as exc:
             raise CsvHeaderMismatch(f"{self.path} is not UTF-8 text ({exc})") from None
         rows, dropped = self._parse(text)
@@ -343,7 +349,12 @@ class CsvLog:
         if lines and not lines[-1].endswith("\n"):
             lines.pop()  # half-written last line
             dropped += 1
-        parsed = list(csv.reader(lines))
+        reader = csv.reader(lines)
+        try:
+            parsed = list(reader)
+        except csv.Error as exc:  # a cell over csv.field_size_limit() (131,072 bytes), a NUL byte
+            raise CsvRowsInvalid(f"{self.path}, line {reader.line_num}: {exc}; kac-bench writes no "
+                                 f"such line: fix or delete it or choose another --out") from None
         if not parsed or parsed[0] != self.columns:
             raise CsvHeaderMismatch(
                 f"{self.path} does not have the expected columns {self.columns}"
@@ -415,13 +426,16 @@ class ResultsStore:
 
     def __init__(self, out_dir: Path, spec: OutputSpec,
                  valid_run: Callable[[str, int, str], bool] | None = None,
-                 trajectories: bool = True):
+                 trajectories: bool = True, limits: dict | None = None):
         """``valid_run(algo, run, seed_text)`` says whether a stored run row belongs to the protocol.
 
         ``trajectories``: whether to write the trajectory CSVs (``kac-bench
         --trajectories``; they are the bulk of a folder: ~1.5 MB per
-        algorithm on the cart-pole).
+        algorithm on the cart-pole). ``limits``: the protocol's ``params``, whose
+        caps the stored rows are cross-checked against on resume
+        (:mod:`kac_gym.benchmarks.csv_agreement`; None: not cross-checked).
         """
+        self.limits = limits
         self.out_dir = Path(out_dir)
         self.spec = spec
         self.trajectories = trajectories
@@ -461,6 +475,9 @@ class ResultsStore:
         self._trials = self.trials_log.load(keep=lambda r: (r[0], r[1]) in done_keys)
         check_rows(self.trials_log.path, self.spec.trial_columns, self._trials)
         self._drop_incomplete_runs(i_algo, i_key)
+        if self.limits is not None:  # columns that must agree, and the protocol's caps
+            check_agreement(self.runs_log.path, self.spec.run_columns, self._runs,
+                            self.spec.trial_columns, self._trials, self.spec.trial_key, self.limits)
         for algo in {r[i_algo] for r in self._runs}:
             self._best_trajectory[algo] = self._stored_trajectory_rank(algo)
         return {(r[i_algo], int(r[i_run])) for r in self._runs}
@@ -512,10 +529,10 @@ class ResultsStore:
         if not self.spec.state_columns or not path.exists():
             return None
         try:
-            lines = path.read_text(encoding="utf-8").splitlines()
+            lines = read_text(path, CAPS["csv"], "the trajectory CSV").splitlines()
             first = dict(zip(lines[0].split(","), lines[1].split(",")))
             return (first["success"] != "True", int(first["run"]))
-        except (IndexError, KeyError, ValueError):  # short or malformed: the next run replaces it
+        except (IndexError, KeyError, ValueError, FileRefused):  # short or malformed: the next run replaces it
             return None
 
     def record(self, result: RunResult) -> None:

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from kac_gym.benchmarks.protocols.sb3_settings import settings_problem
+
 SB3_ALGOS = ("sac", "td3", "ddpg", "ppo", "a2c")
 OFF_POLICY_ALGOS = ("sac", "td3", "ddpg")   # ~100x slower per step than PPO / A2C here
 FILE_NAME = "sb3_hyperparams.toml"
@@ -30,9 +32,13 @@ def default_path() -> Path:
 
 def load_hyperparams(env: str, algos: list[str], path: str | None = None) -> dict:
     """``{algo: kwargs}`` for ``env``; raises ``HyperparamsError`` naming what is missing."""
+    from kac_gym.benchmarks.bounded_read import CAPS, FileRefused, read_text
+
     file = Path(path) if path else default_path()
     try:
-        table = tomllib.loads(file.read_text(encoding="utf-8"))
+        table = tomllib.loads(read_text(file, CAPS["settings"], "the SB3 hyperparameter file"))
+    except FileRefused as exc:
+        raise HyperparamsError(str(exc)) from None
     except UnicodeDecodeError as exc:
         raise HyperparamsError(f"{file} is not UTF-8 text: {exc}") from exc
     except OSError as exc:
@@ -51,6 +57,10 @@ def load_hyperparams(env: str, algos: list[str], path: str | None = None) -> dic
         if noise is not None and noise not in NOISE_TYPES:
             raise HyperparamsError(f"{file} [{env}.{algo}]: noise_type must be one of "
                                    f"{NOISE_TYPES}, not {noise!r}")
+        own = () if env in ("cartpole", "acrobot") else ("normalize",)  # kac-bench gym's VecNormalize
+        problem = settings_problem(algo, kwargs, own)  # keys and ranges, before SB3 sees them
+        if problem:
+            raise HyperparamsError(f"{file} [{env}.{algo}]: {problem}")
     return result
 
 
