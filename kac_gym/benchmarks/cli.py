@@ -101,6 +101,10 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     p.add_argument("--numpy-steps", type=int, default=20_000,
                    help="steps of KAC in plain Python + NumPy, the machine-speed yardstick "
                         "(default: 20000; 0 skips it)")
+    p.add_argument("--rows", default=None,
+                   help="comma-separated paths to time, of compiled, compiled-acrobot, gymnasium, "
+                        "sb3, numpy (default: all); e.g. --rows compiled-acrobot times only "
+                        "KAC(lambda)'s acrobot preset")
     p.add_argument("--repeat", type=int, default=3,
                    help="timed repeats per row; the best is reported, and the median (default: 3)")
     p.add_argument("--hyperparams", default=None,

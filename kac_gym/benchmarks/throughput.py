@@ -17,7 +17,9 @@ timed ``--repeat`` times, each on a fresh agent / model; ``wall_s`` and
 ``steps_per_s`` are the best repeat (the least disturbed one on a shared
 machine, as ``timeit`` reports), ``median_steps_per_s`` the median.
 ``vs_fastest`` is the ratio to the fastest row, ``vs_sb3`` the ratio to the
-fastest SB3 row (both from the best repeats).
+fastest SB3 row (both from the best repeats). ``--rows`` times only some
+paths (e.g. ``--rows compiled-acrobot``); the ratios to rows not timed are
+then empty.
 """
 
 import logging
@@ -29,6 +31,8 @@ from kac_gym.atomic_write import write_frame_atomic
 from kac_gym.benchmarks.store import log_written
 
 log = logging.getLogger("kac_bench")
+#: the rows' paths, in the table's order (``--rows``)
+PATHS = ("compiled", "compiled-acrobot", "gymnasium", "sb3", "numpy")
 COLUMNS = ["algo", "path", "steps", "repeats", "wall_s", "steps_per_s", "median_steps_per_s",
            "vs_fastest", "vs_sb3", "vs_numpy"]
 CARTPOLE_ID = "KACCartPole-v0"
@@ -124,22 +128,48 @@ def throughput_table(rows: list[dict]) -> pd.DataFrame:
     return frame[COLUMNS]
 
 
-def run_throughput(args, algos: list[str], out) -> pd.DataFrame:
-    """Measure every path; print the table; write ``DIR/throughput.csv``."""
-    import kac_gym  # noqa: F401  registers the env ids
+def throughput_plan(args, algos: list[str], paths: list[str]) -> list[tuple[str, str, int]]:
+    """The rows to time, ``(algo, path, steps)`` in the table's order: those of ``paths`` (``PATHS``).
 
+    ``compiled-acrobot`` comes with ``kac`` in ``algos``, the SB3 rows with
+    ``--sb3-steps`` > 0, the NumPy row with ``--numpy-steps`` > 0.
+    """
     plan = [(a, "compiled", args.compiled_steps) for a in algos]
     if "kac" in algos:
         plan.append(("kac-lambda-diagonal", "compiled-acrobot", args.compiled_steps))
     plan += [(a, "gymnasium", args.gym_steps) for a in algos]
-    hyperparams = {}
     if args.sb3_steps:
-        from kac_gym.benchmarks.protocols.sb3_models import load_hyperparams
-
-        hyperparams = load_hyperparams("cartpole", ["sac", "ppo"], args.hyperparams)
         plan += [("sac", "sb3", args.sb3_steps), ("ppo", "sb3", args.sb3_steps)]
     if args.numpy_steps:
         plan.append(("kac", "numpy", args.numpy_steps))
+    return [row for row in plan if row[1] in paths]
+
+
+def parse_rows(text: str | None) -> list[str]:
+    """``--rows``: comma-separated paths of ``PATHS`` (None: all of them), checked, order of ``PATHS``."""
+    from kac_gym.benchmarks.checks import UsageError
+
+    if text is None:
+        return list(PATHS)
+    rows = [r.strip().lower() for r in text.split(",") if r.strip()]
+    if not rows:
+        raise UsageError("--rows is empty; choose from " + ", ".join(PATHS))
+    unknown = [r for r in rows if r not in PATHS]
+    if unknown:
+        raise UsageError(f"unknown row(s) {', '.join(unknown)} in --rows; choose from " + ", ".join(PATHS))
+    return [p for p in PATHS if p in rows]
+
+
+def run_throughput(args, algos: list[str], out, paths: list[str] | None = None) -> pd.DataFrame:
+    """Measure the paths ``paths`` (default: all); print the table; write ``DIR/throughput.csv``."""
+    import kac_gym  # noqa: F401  registers the env ids
+
+    plan = throughput_plan(args, algos, list(PATHS) if paths is None else paths)
+    hyperparams = {}
+    if any(path == "sb3" for _, path, _ in plan):
+        from kac_gym.benchmarks.protocols.sb3_models import load_hyperparams
+
+        hyperparams = load_hyperparams("cartpole", ["sac", "ppo"], args.hyperparams)
     rows = []
     for algo, path, steps in plan:
         log.info("throughput: %s on the %s path, %d steps", algo, path, steps)
@@ -169,12 +199,18 @@ def throughput_command(args) -> None:
                                            require_positive, require_range)
 
     algos = parse_algos(args.algos, list(ALGOS))
+    paths = parse_rows(getattr(args, "rows", None))
     require_positive(compiled_steps=args.compiled_steps, gym_steps=args.gym_steps, repeat=args.repeat)
     require_range("sb3_steps", args.sb3_steps, 0)
     require_range("numpy_steps", args.numpy_steps, 0)
-    if args.sb3_steps:
+    from kac_gym.benchmarks.checks import UsageError
+
+    plan = throughput_plan(args, algos, paths)
+    if not plan:
+        raise UsageError(f"--rows {','.join(paths)} selects no row with --algos {','.join(algos)} "
+                         f"(compiled-acrobot needs kac; sb3 / numpy need --sb3-steps / --numpy-steps > 0)")
+    if any(path == "sb3" for _, path, _ in plan):
         require_module("stable_baselines3", "sb3", "the SB3 rows (or pass --sb3-steps 0)")
-        from kac_gym.benchmarks.checks import UsageError
         from kac_gym.benchmarks.protocols.sb3_models import HyperparamsError, load_hyperparams
 
         try:  # read again by run_throughput; checked here, before any output
@@ -182,4 +218,4 @@ def throughput_command(args) -> None:
         except HyperparamsError as exc:
             raise UsageError(str(exc)) from exc
     out = prepare_out_dir(args.out, getattr(args, "cleanup", None))
-    run_throughput(args, algos, out)
+    run_throughput(args, algos, out, paths)
