@@ -184,7 +184,8 @@ def test_active_cells_validates_obs():
 
 
 @pytest.mark.parametrize("hashing", ["paper", "mixed_radix", "hash"])
-@pytest.mark.parametrize(("M", "N", "n"), [(50, 7, 3), (7, 2**40 + 3, 4), (3, 1, 2), (9, 97, 12)])
+@pytest.mark.parametrize(("M", "N", "n"), [(50, 7, 3), (7, 2**40 + 3, 4), (3, 1, 2), (9, 97, 12),
+                                           (9, 4096, 4), (7, 2**40, 4), (5, 2, 3)])  # powers of two: a mask
 def test_kernel_equals_reference_for_unusual_sizes(hashing, M, N, n):
     rng = np.random.default_rng(5)
     low, high = -np.ones(n), np.ones(n)
@@ -197,9 +198,10 @@ def test_kernel_equals_reference_for_unusual_sizes(hashing, M, N, n):
         assert np.all((cells >= 0) & (cells < N))
 
 
+@pytest.mark.parametrize("sizes", [(80, 30), (4096, 30), (64, 4096)])  # a power of two: the hash's mask
 @pytest.mark.parametrize("tilings", ["uniform", "asymmetric"])
 @pytest.mark.parametrize("hashing", MODES)
-def test_pair_kernel_equals_two_cmacs(hashing, tilings):
+def test_pair_kernel_equals_two_cmacs(hashing, tilings, sizes):
     """cmac_active_cells_pair (shared tiles) == two cmac_active_cells calls == reference."""
     from kac_gym.agents.kernels.cmac import (
         cmac_active_cells_pair,
@@ -211,7 +213,7 @@ def test_pair_kernel_equals_two_cmacs(hashing, tilings):
     C, M = 5, 7
     offsets = uniform_offsets(C, 4) if tilings == "uniform" else asymmetric_offsets(C, 4)
     mode = HASHING_MODES[hashing]
-    N_a, N_c = (80, 30) if hashing != "none" else (C * (M + 1) ** 4,) * 2
+    N_a, N_c = sizes if hashing != "none" else (C * (M + 1) ** 4,) * 2
     addr_const_a, addr_const_c = cmac_address_constant(M, 4, N_a, mode), cmac_address_constant(M, 4, N_c, mode)
     out_a, out_c = np.empty(C, dtype=np.int64), np.empty(C, dtype=np.int64)
     ref_a, ref_c = np.empty(C, dtype=np.int64), np.empty(C, dtype=np.int64)

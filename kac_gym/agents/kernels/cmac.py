@@ -232,20 +232,37 @@ def cmac_tile_codes(obs, low, high, offsets, M, mode, codes):
 
 
 @kernel
+def _hash_cells(codes, N, out):
+    """``HASH_HASH``: ``out_j = code_j mod N`` on the uint64 bits; a mask ``& (N - 1)`` when N is a power of two.
+
+    Both give the same cells (for unsigned h and N = 2^k, h mod N is its low
+    k bits); the mask saves a 64-bit division per tiling.
+    """
+    C = codes.shape[0]
+    n = np.uint64(N)
+    if (n & (n - np.uint64(1))) == 0:
+        mask = n - np.uint64(1)
+        for j in range(C):
+            out[j] = np.int64(np.uint64(codes[j]) & mask)
+    else:
+        for j in range(C):
+            out[j] = np.int64(np.uint64(codes[j]) % n)
+
+
+@kernel
 def cmac_cells_from_codes(codes, N, mode, address_constant, out):
     """Active cells from the N-independent codes of :func:`cmac_tile_codes`.
 
     ``address_constant = cmac_address_constant(M, n, N, mode)``. ``out`` may be ``codes``.
     ``HASH_PAPER``: ``F_j = (code_j + address_constant) mod N`` (eq. 15-16);
-    ``HASH_HASH``: ``F_j = code_j mod N`` (unsigned); ``HASH_NONE``: the code.
+    ``HASH_HASH``: ``F_j = code_j mod N`` (unsigned, :func:`_hash_cells`); ``HASH_NONE``: the code.
     """
     C = codes.shape[0]
     if mode == HASH_PAPER:
         for j in range(C):
             out[j] = _reduce(_reduce(codes[j], N) + address_constant, N)
     elif mode == HASH_HASH:
-        for j in range(C):
-            out[j] = np.int64(np.uint64(codes[j]) % np.uint64(N))
+        _hash_cells(codes, N, out)
     else:
         for j in range(C):
             out[j] = codes[j]
@@ -316,10 +333,8 @@ def cmac_active_cells_pair(obs, low, high, offsets, M, N_a, N_c, mode, addr_cons
             out_a[j] = _reduce(_reduce(code, N_a) + addr_const_a, N_a)
             out_c[j] = _reduce(_reduce(code, N_c) + addr_const_c, N_c)
     elif mode == HASH_HASH:
-        for j in range(out_c.shape[0]):
-            h = np.uint64(out_c[j])
-            out_a[j] = np.int64(h % np.uint64(N_a))
-            out_c[j] = np.int64(h % np.uint64(N_c))
+        _hash_cells(out_c, N_a, out_a)  # out_a first: out_c still holds the codes
+        _hash_cells(out_c, N_c, out_c)
     else:
         for j in range(out_c.shape[0]):
             out_a[j] = out_c[j]
