@@ -14,7 +14,10 @@ per tree and row (as ``timeit``) and the median of the per-round ratios.
 
 ``--rows acrobot`` times KACAgent's acrobot preset instead (``compiled-acrobot``:
 ``learn_trials``, ``gym-acrobot``: ``learn()``), the rows of the trace's support set
-(``benchmarks/results/throughput_pairs/acrobot_kac_lambda.csv``).
+(``benchmarks/results/throughput_pairs/acrobot_kac_lambda.csv``); ``--rows all``
+both sets. ``--clock cpu`` times the process's CPU time (``time.process_time``)
+instead of the wall clock: on a loaded machine the wall clock also counts the
+time other processes hold the core.
 """
 
 from __future__ import annotations
@@ -33,28 +36,32 @@ ROW_SETS = {
                  ("gym", "kac", 20_000), ("gym", "ac", 20_000)],
     "acrobot": [("compiled-acrobot", "kac", 300_000), ("gym-acrobot", "kac", 20_000)],
 }
+ROW_SETS["all"] = ROW_SETS["cartpole"] + ROW_SETS["acrobot"]
+#: ``--clock``: the timer of a call
+CLOCKS = {"wall": "perf_counter", "cpu": "process_time"}
 
 TIMED = """
 import sys, time, warnings
 warnings.simplefilter("ignore")
-path, algo, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
+path, algo, n, clock = sys.argv[1], sys.argv[2], int(sys.argv[3]), getattr(time, sys.argv[4])
 from kac_gym import KACAgent, FastAHCAgent, ACAgent
 cls = {"kac": KACAgent, "fast-ahc": FastAHCAgent, "ac": ACAgent}[algo]
 def run(n):
     agent = cls("KACAcrobot-v0" if path.endswith("-acrobot") else "KACCartPole-v0", seed=0)
-    t = time.perf_counter()
+    t = clock()
     if path.startswith("compiled"):
         agent.learn_trials(10**6, stop_on_success=False, record_trajectory=False, total_timesteps=n)
     else:
         agent.learn(n)
-    return time.perf_counter() - t
+    return clock() - t
 run(1000)
 print(n / min(run(n) for _ in range(3)))
 """
 
 
-def steps_per_second(tree: Path, path: str, algo: str, n: int) -> float:
-    out = subprocess.run([sys.executable, "-c", TIMED, path, algo, str(n)], cwd=tree, check=True,
+def steps_per_second(tree: Path, path: str, algo: str, n: int, clock: str = "wall") -> float:
+    """Steps per second of one row in a fresh process of ``tree``: the best of 3 calls after a warm-up."""
+    out = subprocess.run([sys.executable, "-c", TIMED, path, algo, str(n), CLOCKS[clock]], cwd=tree, check=True,
                          capture_output=True, text=True, env={"PYTHONPATH": str(tree), "PATH": "/usr/bin:/bin"})
     return float(out.stdout.split()[-1])
 
@@ -65,6 +72,7 @@ def main() -> int:
     parser.add_argument("head", type=Path)
     parser.add_argument("--rounds", type=int, default=6)
     parser.add_argument("--rows", choices=sorted(ROW_SETS), default="cartpole")
+    parser.add_argument("--clock", choices=sorted(CLOCKS), default="wall")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     rows = ROW_SETS[args.rows]
@@ -72,8 +80,8 @@ def main() -> int:
     for r in range(1, args.rounds + 1):
         for path, algo, n in rows:
             for name, tree in (("base", args.base), ("head", args.head)):
-                records.append({"round": r, "tree": name, "path": path, "algo": algo,
-                                "steps_per_s": steps_per_second(tree.resolve(), path, algo, n)})
+                records.append({"round": r, "tree": name, "path": path, "algo": algo, "clock": args.clock,
+                                "steps_per_s": steps_per_second(tree.resolve(), path, algo, n, args.clock)})
     args.out.parent.mkdir(parents=True, exist_ok=True)
     with open(args.out, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(records[0]))
