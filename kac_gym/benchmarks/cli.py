@@ -90,8 +90,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         p.set_defaults(handler=functools.partial(run_table, protocol), parser=p)
 
     p = sub.add_parser("throughput", help="env steps per second of every training path")
-    p.add_argument("--algos", default="kac,fast-ahc,ac",
-                   help="comma-separated kac_gym agents to time (default: kac,fast-ahc,ac)")
+    p.add_argument("--algos", default="kac,kac-fp,fast-ahc,ac",
+                   help="comma-separated kac_gym agents to time (default: kac,kac-fp,fast-ahc,ac)")
     p.add_argument("--compiled-steps", type=int, default=1_000_000,
                    help="steps of the compiled loop per agent (default: 1000000)")
     p.add_argument("--gym-steps", type=int, default=20_000,
@@ -101,6 +101,10 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     p.add_argument("--numpy-steps", type=int, default=20_000,
                    help="steps of KAC in plain Python + NumPy, the machine-speed yardstick "
                         "(default: 20000; 0 skips it)")
+    p.add_argument("--rows", default=None,
+                   help="comma-separated paths to time, of compiled, compiled-acrobot, gymnasium, "
+                        "sb3, numpy (default: all); e.g. --rows compiled-acrobot times only "
+                        "KAC(lambda)'s acrobot preset")
     p.add_argument("--repeat", type=int, default=3,
                    help="timed repeats per row; the best is reported, and the median (default: 3)")
     p.add_argument("--hyperparams", default=None,
