@@ -79,8 +79,10 @@ def test_float32_max_bounds_count_as_unbounded():
 
 
 def test_non_box_spaces_rejected():
-    with pytest.raises(ValueError, match="action_space"):
-        KACAgent("CartPole-v1")  # Discrete actions
+    env = gym.make("CartPole-v1")
+    env.action_space = gym.spaces.MultiBinary(2)  # Discrete(n) is taken (the softmax actor), MultiBinary is not
+    with pytest.raises(ValueError, match="action_space MultiBinary is not supported"):
+        KACAgent(env, obs_low=[-1] * 4, obs_high=[1] * 4)
 
 
 def test_huge_full_covariance_refused():

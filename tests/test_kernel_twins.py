@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 
 from kac_gym.agents.kernels import (actor, cmac, kalman_critic, kalman_lambda_critic, residual_td_critic,
-                                    rls_td_critic, sparse_dphi, td_critic, td_error, traces)
+                                    rls_td_critic, softmax_actor, sparse_dphi, td_critic, td_error, traces)
 
 N, C = 24, 4
 KERNEL_MODULES = [actor, cmac, kalman_critic, kalman_lambda_critic, residual_td_critic, rls_td_critic,
-                  sparse_dphi, td_critic, td_error, traces]
+                  softmax_actor, sparse_dphi, td_critic, td_error, traces]
 #: kernels that are pieces of another kernel's equation (tested through it) or plain arithmetic
 HELPERS = {"clip_scalar", "env_action", "cmac_address_constant", "cmac_tile_codes", "cmac_cells_from_codes",
            "diagonal_kalman_entry", "clear_support"}
@@ -94,6 +94,38 @@ def case_act(rng):
 def case_actor_update(rng):
     return (rng.standard_normal(N), _transition(rng)[0], float(rng.standard_normal()), float(rng.standard_normal()),
             float(rng.standard_normal()), 0.3, 0.5, bool(rng.random() < 0.5), -0.5, 0.5), 0.0
+
+
+def _discrete_n(rng):
+    return int(rng.choice([2, 3, 7, 64]))
+
+
+def case_softmax_policy(rng):
+    n = _discrete_n(rng)
+    w = rng.standard_normal((n, N)) * float(rng.choice([0.1, 3.0, 300.0]))
+    if rng.random() < 0.3:
+        w[n - 1] = w[0]  # a tie: the lowest index wins
+    return (w, _transition(rng)[0], float(rng.choice([0.05, 1.0, 4.0])), np.zeros(n), np.zeros(n)), 1e-14
+
+
+def _probs(rng):
+    p = rng.random(_discrete_n(rng)) * (rng.random(1) < 0.8)  # some actions of probability 0
+    p[rng.integers(p.size)] += 0.1
+    return p / p.sum()
+
+
+def case_sample_action(rng):
+    return (_probs(rng), float(rng.choice([rng.random(), 0.0, 1.0 - 2**-53]))), 0.0
+
+
+def case_policy_entropy(rng):
+    return (_probs(rng),), 1e-14
+
+
+def case_softmax_actor_update(rng):
+    p = _probs(rng)
+    return (rng.standard_normal((p.size, N)), _transition(rng)[0], float(rng.standard_normal()), p,
+            int(rng.integers(p.size)), 0.3), 0.0
 
 
 def case_kalman_td_update(rng):

@@ -28,6 +28,8 @@ critic_cells, full P       1 .. 8192 (KAC full, Fast-AHC)  N x N covariance
 observation dimensions     1 .. 1024                       tiling offsets
 action dimensions (D)      1 .. 64, D x actor_cells        actor weight rows
                            <= 2^26
+Discrete(n) actions        2 .. 64, n x actor_cells        actor weight rows
+                           <= 2^26
 max_trials                 1 .. 10^7                       per-trial arrays
 max_steps                  1 .. 2^22                       trajectory buffers
 total_timesteps            0 .. 10^15                      int64 step counter
@@ -45,6 +47,8 @@ MAX_CELLS = 2**24
 MAX_FULL_COVARIANCE_CELLS = 8192
 MAX_OBS_DIM = 1024
 MAX_ACTION_DIM = 64
+MIN_DISCRETE_ACTIONS = 2
+MAX_DISCRETE_ACTIONS = 64
 MAX_TRIALS = 10**7
 MAX_STEPS = 2**22
 MAX_TIMESTEPS = 10**15
@@ -60,10 +64,10 @@ def check_int(name: str, value, minimum: int = 1, maximum: int | None = None) ->
     return int(value)
 
 
-def check_actor_rows(D: int, N_a: int) -> None:
-    """A D x N_a actor needs ``D N_a`` float64 within ``MAX_ARRAY_BYTES``, or ValueError."""
+def check_actor_rows(D: int, N_a: int, rows: str = "action dimensions") -> None:
+    """A D x N_a actor needs ``D N_a`` float64 within ``MAX_ARRAY_BYTES``, or ValueError (``rows``: what D counts)."""
     if 8 * D * N_a > MAX_ARRAY_BYTES:
-        raise ValueError(f"{D} action dimensions x actor_cells={N_a} is a {D} x {N_a} actor "
+        raise ValueError(f"{D} {rows} x actor_cells={N_a} is a {D} x {N_a} actor "
                          f"({8 * D * N_a / 2**20:.0f} MiB), more than the cap of {MAX_ARRAY_BYTES // 2**20} MiB "
                          f"(kac_gym.agents.limits.MAX_ARRAY_BYTES); use fewer actor_cells")
 

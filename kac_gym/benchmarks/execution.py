@@ -147,14 +147,14 @@ def accepted_agent_keys(algo: str) -> set[str]:
 
     from kac_gym.agents import ALGOS, CONTROLS
     from kac_gym.agents.api.base_agent import BaseAgent
-    from kac_gym.agents.api.generic_preset import ADAPTATION_DEFAULTS
+    from kac_gym.agents.api.generic_preset import ADAPTATION_DEFAULTS, DISCRETE_DEFAULTS
 
     cls = ALGOS.get(algo) or CONTROLS[algo]
     if not issubclass(cls, BaseAgent):  # the random control takes no hyperparameters
         return set()
     base = set(inspect.signature(BaseAgent.__init__).parameters)
     base -= {"self", "env", "seed", "verbose", "own"}
-    base |= set(ADAPTATION_DEFAULTS)  # taken by every agent (keyword arguments beyond the paper)
+    base |= set(ADAPTATION_DEFAULTS) | set(DISCRETE_DEFAULTS)  # taken by every agent (keyword arguments beyond the paper)
     return (base | set(cls._own_hyperparameters)) - set(getattr(cls, "fixed_hyperparameters", ()))
 
 

@@ -45,10 +45,10 @@ def allowed_keys(agent_cls) -> set[str]:
     import inspect
 
     from kac_gym.agents.api.base_agent import BaseAgent
-    from kac_gym.agents.api.generic_preset import ADAPTATION_DEFAULTS
+    from kac_gym.agents.api.generic_preset import ADAPTATION_DEFAULTS, DISCRETE_DEFAULTS
 
     common = set(inspect.signature(BaseAgent.__init__).parameters) - set(NOT_IN_ENTRIES)
-    return common | set(agent_cls._own_hyperparameters) | set(ADAPTATION_DEFAULTS)
+    return common | set(agent_cls._own_hyperparameters) | set(ADAPTATION_DEFAULTS) | set(DISCRETE_DEFAULTS)
 
 
 def entry_for(env, agent_cls) -> dict | None:

@@ -21,7 +21,7 @@ A wrapper that changes observations but not the space it reports (e.g.
 ``TransformObservation(env, f, None)``) can not be detected.
 
 **The warm-up** (:func:`warmup_ranges`): ``steps`` env steps (default
-:data:`WARMUP_STEPS`) of a uniform random policy over the action box; the
+:data:`WARMUP_STEPS`) of a uniform random policy over the action box (or the Discrete actions); the
 first reset is seeded and every action drawn from one Generator (from
 ``SeedSequence(seed)``, a stream of its own: the agent's noise and its env
 seed are unchanged), so the ranges are a function of the seed. Per
@@ -77,14 +77,20 @@ def warmup_ranges(env, steps: int = WARMUP_STEPS, seed=None,
     steps = check_int("warm-up steps", steps, minimum=1, maximum=MAX_TIMESTEPS)
     if not (isinstance(margin, (int, float)) and 0.0 <= margin < 1e6):
         raise ValueError(f"warm-up margin must be a number >= 0, got {margin!r}")
+    import gymnasium as gym
+
     act = env.action_space
-    if not (np.all(np.isfinite(act.low)) and np.all(np.isfinite(act.high))):
-        raise ValueError("the warm-up needs a bounded Box action space")
+    discrete = isinstance(act, gym.spaces.Discrete)
+    if not discrete and not (np.all(np.isfinite(act.low)) and np.all(np.isfinite(act.high))):
+        raise ValueError("the warm-up needs a bounded Box action space (or a Discrete one)")
     rng = warmup_generator(seed)
     obs, _ = env.reset(seed=int(rng.integers(2**32)))
     lo = hi = _observation(obs)
     for _ in range(steps):
-        action = rng.uniform(act.low, act.high).astype(act.dtype)
+        if discrete:
+            action = np.int64(int(act.start) + int(rng.integers(int(act.n))))
+        else:
+            action = rng.uniform(act.low, act.high).astype(act.dtype)
         obs, _, terminated, truncated, _ = env.step(action)
         o = _observation(obs)
         lo, hi = np.minimum(lo, o), np.maximum(hi, o)
@@ -129,10 +135,11 @@ def observation_ranges(env, preset: dict, given: dict, obs_range, seed, agent_na
     space = getattr(env, "observation_space", None)
     act = getattr(env, "action_space", None)
     if (not isinstance(space, gym.spaces.Box) or len(space.shape) != 1
-            or not isinstance(act, gym.spaces.Box) or len(act.shape) != 1):
+            or not (isinstance(act, gym.spaces.Discrete) or (isinstance(act, gym.spaces.Box) and len(act.shape) == 1))):
         return {}  # spaces the agent does not take: it refuses them with its own message
-    if obs_range == "warmup":
-        return dict(zip(("obs_low", "obs_high"), warmup_ranges(env, seed=seed)))
+    if obs_range == "warmup":  # a vector env (kac_gym.agents.api.vec_envs) warms up on its first env
+        target = env.warmup_env() if hasattr(env, "warmup_env") else env
+        return dict(zip(("obs_low", "obs_high"), warmup_ranges(target, seed=seed)))
     name = env_id_of(env) or type(getattr(env, "unwrapped", env)).__name__
     if preset.get("obs_low") is not None or preset.get("obs_high") is not None:
         base = getattr(getattr(env, "unwrapped", env), "observation_space", None)
@@ -146,7 +153,7 @@ def observation_ranges(env, preset: dict, given: dict, obs_range, seed, agent_na
                           f"uses {how}; pass obs_low / obs_high to choose them", UserWarning, stacklevel=4)
             if bounded:
                 return {"obs_low": [float(x) for x in low], "obs_high": [float(x) for x in high]}
-            return dict(zip(("obs_low", "obs_high"), warmup_ranges(env, seed=seed)))
+            return dict(zip(("obs_low", "obs_high"), warmup_ranges(env.warmup_env() if hasattr(env, "warmup_env") else env, seed=seed)))
         return {}
     low, high = _finite_bounds(space)
     open_dims = [i for i in range(space.shape[0]) if not (np.isfinite(low[i]) and np.isfinite(high[i]))]

@@ -41,11 +41,14 @@ from kac_gym.agents.loops.step import (
     policy_step,
 )
 from kac_gym.agents.loops.vector_step import policy_vector_step, vector_step_functions
+from kac_gym.agents.loops.discrete_step import discrete_step_functions, policy_discrete_step
 from kac_gym.agents.api.callbacks import progress_bar, wrap_callback
 from kac_gym.agents.kernels.cmac import CMAC
 from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.api.env_checks import check_spaces_match, is_vec_env, unwrap_vec_env
-from kac_gym.agents.api.generic_preset import ADAPTATION_DEFAULTS, validate_adaptations
+from kac_gym.agents.api.vec_envs import VecEnvs, is_vector_env
+from kac_gym.agents.api.vec_learn import learn_vec_envs
+from kac_gym.agents.api.generic_preset import ADAPTATION_DEFAULTS, DISCRETE_DEFAULTS, validate_adaptations
 from kac_gym.agents.limits import (MAX_ACTION_DIM, MAX_CELLS, MAX_OBS_DIM, MAX_PARTITIONS, MAX_TILINGS,
                                    check_actor_rows, check_int)
 from kac_gym.agents.api.logger import Logger, check_tensorboard_log, configure_sb3_logger
@@ -56,8 +59,8 @@ from kac_gym.hyperparams.obs_ranges import observation_ranges
 from kac_gym.agents.api.sb3_signature import accept_policy_argument, check_load_options
 from kac_gym.agents.kernels.traces import trace_support
 from kac_gym.agents.api.trials import TrialsResult, run_learn_trials
-from kac_gym.agents.api.validation import (check_box, check_choice, check_float, check_timesteps,
-                                       resolve_ranges)
+from kac_gym.agents.api.validation import (check_action_space, check_box, check_choice, check_float,
+                                       check_timesteps, resolve_ranges)
 from kac_gym.agents.api.observation_checks import checked_observation, checked_reward
 
 __all__ = ["BaseAgent", "TrialsResult", "register_agent_class", "seeded_streams"]
@@ -108,7 +111,8 @@ class BaseAgent:
                  sigma_reading: str | None = None, action_scale: float | None = None,
                  seed: int | None = None, verbose: int = 0, tensorboard_log: str | None = None,
                  preset: str = "default", **own) -> None:
-        unknown = sorted(set(own) - set(self._own_hyperparameters) - set(ADAPTATION_DEFAULTS))
+        unknown = sorted(set(own) - set(self._own_hyperparameters) - set(ADAPTATION_DEFAULTS)
+                         - set(DISCRETE_DEFAULTS))
         if unknown:
             raise TypeError(f"{type(self).__name__}() got unexpected keyword argument(s) {unknown}")
         env_given = env
@@ -123,7 +127,8 @@ class BaseAgent:
         given = {k: v for k, v in {**common, **own}.items() if v is not None}
         merged = {**preset, **self._own_defaults(preset), **given,  # then the CMAC ranges' rules
                   **observation_ranges(env, preset, given, obs_range, seed, type(self).__name__)}
-        hyper = {k: merged.get(k) for k in dict.fromkeys((*common, *own, *ADAPTATION_DEFAULTS))}
+        hyper = {k: merged.get(k) for k in dict.fromkeys((*common, *own, *ADAPTATION_DEFAULTS,
+                                                           *DISCRETE_DEFAULTS))}
         self._setup(env.observation_space, env.action_space, hyper, seed, verbose)
         self.tensorboard_log = check_tensorboard_log(tensorboard_log)
         self._attach_env(env, env_given)
@@ -132,13 +137,16 @@ class BaseAgent:
 
     @staticmethod
     def _make_env(env):
-        """The Gymnasium env to learn on: made from an id, or unwrapped from a one-env SB3 VecEnv."""
+        """The env to learn on: made from an id, unwrapped from a one-env ``DummyVecEnv``, or a vector env's
+        :class:`~kac_gym.agents.api.vec_envs.VecEnvs` (SB3's VecEnvs, Gymnasium's vector envs)."""
         if isinstance(env, str):
             return gym.make(env)
         env = unwrap_vec_env(env)
+        if is_vector_env(env):
+            return VecEnvs(env)
         if env is None or not hasattr(env, "step") or not hasattr(env, "reset"):
-            raise ValueError(f"env must be a gymnasium.Env, an env id string or an SB3 VecEnv of one env, "
-                             f"got {env!r}")
+            raise ValueError(f"env must be a gymnasium.Env, an env id string, an SB3 VecEnv or a Gymnasium "
+                             f"vector env, got {env!r}")
         return env
 
     def _own_defaults(self, preset: dict) -> dict:
@@ -155,10 +163,13 @@ class BaseAgent:
         runs once everything is validated and before the weights are allocated.
         """
         obs_space = check_box("observation_space", observation_space)
-        act_space = check_box("action_space", action_space)
-        check_int("action dimensions", act_space.shape[0], maximum=MAX_ACTION_DIM)
-        if not (np.all(np.isfinite(act_space.low)) and np.all(np.isfinite(act_space.high))):
-            raise ValueError("action_space must be bounded (finite low and high)")
+        act_space = check_action_space(action_space)
+        #: whether the action space is Discrete(n): the softmax actor (kac_gym.agents.loops.discrete_step)
+        self.discrete = isinstance(act_space, gym.spaces.Discrete)
+        if not self.discrete:
+            check_int("action dimensions", act_space.shape[0], maximum=MAX_ACTION_DIM)
+            if not (np.all(np.isfinite(act_space.low)) and np.all(np.isfinite(act_space.high))):
+                raise ValueError("action_space must be bounded (finite low and high)")
         n = check_int("observation dimensions", obs_space.shape[0], maximum=MAX_OBS_DIM)
         h = dict(hyper)
         for key, cap in _SIZE_CAPS.items():
@@ -172,6 +183,7 @@ class BaseAgent:
         h["sigma_reading"] = check_choice("sigma_reading", h["sigma_reading"], SIGMA_READINGS)
         h["action_scale"] = check_float("action_scale", h["action_scale"], 0.0, math.inf, low_open=True)
         h["obs_low"], h["obs_high"] = resolve_ranges(obs_space, h.get("obs_low"), h.get("obs_high"), n)
+        self._validate_discrete(h)
         self._validate_own(h)
         validate_adaptations(h)
         self.hyperparameters = h
@@ -184,18 +196,26 @@ class BaseAgent:
                                N=N_a, hashing=h["hashing"], tilings=h["tilings"])
         self.critic_cmac = CMAC(h["obs_low"], h["obs_high"], M=h["n_partitions"], C=h["n_tilings"],
                                 N=N_c, hashing=h["hashing"], tilings=h["tilings"])
-        #: D, the action dimensions: D = 1 keeps the scalar actor (w of shape (N_a,)), D > 1 one row per dimension
-        self.action_dim = int(act_space.shape[0])
+        #: D, the action dimensions: D = 1 keeps the scalar actor (w of shape (N_a,)), D > 1 one row per dimension;
+        #: 1 for Discrete(n) (an action is one integer; the actor has n rows, ``n_actions``)
+        self.action_dim = 1 if self.discrete else int(act_space.shape[0])
+        #: n of Discrete(n), and its first action ``start`` (None for a Box)
+        self.n_actions = int(act_space.n) if self.discrete else None
+        self.action_start = int(act_space.start) if self.discrete else None
         self._check_sizes()
         if before_allocation is not None:
             before_allocation(self)
         self._init_parameters()
         self._idx_a = np.empty(h["n_tilings"], dtype=np.int64)
         self._idx_c = np.empty(h["n_tilings"], dtype=np.int64)
-        self._act_center = (act_space.high.astype(np.float64) + act_space.low) / 2.0
-        self._act_half = (act_space.high.astype(np.float64) - act_space.low) / 2.0
-        if self.action_dim == 1:  # scalars: the one-dimensional path's float arithmetic
-            self._act_center, self._act_half = self._act_center[0], self._act_half[0]
+        if self.discrete:
+            self._probs = np.empty(self.n_actions)  # predict's buffers: pi(.|s), the preferences
+            self._prefs = np.empty(self.n_actions)
+        else:
+            self._act_center = (act_space.high.astype(np.float64) + act_space.low) / 2.0
+            self._act_half = (act_space.high.astype(np.float64) - act_space.low) / 2.0
+            if self.action_dim == 1:  # scalars: the one-dimensional path's float arithmetic
+                self._act_center, self._act_half = self._act_center[0], self._act_half[0]
         self.seed = seed
         self.set_random_seed(seed)
         self.num_timesteps = 0
@@ -209,16 +229,38 @@ class BaseAgent:
         self._num_timesteps_at_start = 0
         self.env = None
         self._vec_view = None  # the SB3 VecEnv the env came in, if any (see get_env)
+        self._vec_state = None  # the state learn() keeps on n envs (kac_gym.agents.api.vec_learn)
+
+    def _validate_discrete(self, h: dict) -> None:
+        """The softmax actor's options (``DISCRETE_DEFAULTS``, in place): checked for Discrete, refused for a Box."""
+        for key, default in DISCRETE_DEFAULTS.items():
+            value = h.pop(key, None)
+            if not self.discrete:
+                if value is not None:
+                    raise ValueError(f"{key} is the softmax actor's temperature, for Discrete action spaces; "
+                                     f"this agent's action space is a Box")
+                continue
+            h[key] = check_float(key, default if value is None else value, 0.0, math.inf, low_open=True)
+
+    def _actor_shape(self) -> tuple[int, ...]:
+        """The shape of ``w``: (N_a,) for one action dimension, (D, N_a) for D, (n, N_a) for Discrete(n)."""
+        N_a = self.actor_cmac.num_cells
+        if self.discrete:
+            return (self.n_actions, N_a)
+        return (N_a,) if self.action_dim == 1 else (self.action_dim, N_a)
 
     def _check_sizes(self) -> None:
         """The caps of the arrays :meth:`_init_parameters` will allocate (``ValueError``); subclasses add theirs."""
-        check_actor_rows(self.action_dim, self.actor_cmac.num_cells)
+        if self.discrete:
+            check_actor_rows(self.n_actions, self.actor_cmac.num_cells, "Discrete actions")
+        else:
+            check_actor_rows(self.action_dim, self.actor_cmac.num_cells)
 
     def _init_parameters(self) -> None:
         """Zero actor and critic weights (Table I); critic state set by subclasses."""
-        # actor weights: (N_a,) for one action dimension, (D, N_a) for D (kac_gym.agents.loops.vector_step)
-        self.w = np.zeros(self.actor_cmac.num_cells if self.action_dim == 1
-                          else (self.action_dim, self.actor_cmac.num_cells))
+        # actor weights: (N_a,) for one action dimension, (D, N_a) for D (kac_gym.agents.loops.vector_step),
+        # (n, N_a) for Discrete(n) (kac_gym.agents.loops.discrete_step)
+        self.w = np.zeros(self._actor_shape())
         self.v = np.zeros(self.critic_cmac.num_cells)  # critic weights
         self.P = np.zeros((1, 1))  # covariance / inverse correlation (CriticKind.full_covariance)
         self.p_diag = np.zeros(1)  # diag(P) (CriticKind.diagonal_covariance)
@@ -249,6 +291,8 @@ class BaseAgent:
         """
         if self.env is None:
             return None
+        if isinstance(self.env, VecEnvs):
+            return self.env.venv
         if importlib.util.find_spec("stable_baselines3") is None:
             return self.env
         if getattr(self, "_vec_view", None) is None or self._vec_view.envs[0] is not self.env:
@@ -270,6 +314,7 @@ class BaseAgent:
         check_spaces_match(env, self.observation_space, self.action_space)
         self._attach_env(env, env_given)
         self._last_obs = None
+        self._vec_state = None
 
     def _attach_env(self, env, env_given) -> None:
         """Learn on ``env``; a VecEnv ``env_given`` is what :meth:`get_env` returns from now on."""
@@ -315,9 +360,44 @@ class BaseAgent:
         u = np.where(u < 1.0, u, 1.0)
         return (self._act_center + u * self._act_half).astype(np.float32)
 
+    def _env_action_discrete(self, action: int) -> np.int64:
+        """The softmax actor's action index b -> the env's action ``start + b`` of Discrete(n, start)."""
+        return np.int64(self.action_start + action)
+
     def _noise_size(self):
         """The size argument of the Generator's draws of eq. (11)'s noise: None (a float) or D."""
         return None if self.action_dim == 1 else self.action_dim
+
+    def _step_functions(self):
+        """``(act, policy, learn_step, env_action, draw, size)`` of :meth:`learn`'s loop for the action space.
+
+        One action dimension: the step body of :mod:`kac_gym.agents.loops.step`; D:
+        :mod:`kac_gym.agents.loops.vector_step`; Discrete(n): :mod:`kac_gym.agents.loops.discrete_step`,
+        whose draw is one uniform ``rng.random()`` per step (the softmax sample) where the Gaussian
+        actors draw ``rng.standard_normal(size)``.
+        """
+        if self.discrete:
+            act, policy, learn_step = discrete_step_functions(self.critic_kind, self.n_actions,
+                                                              self.hyperparameters["tau"])
+            return act, policy, learn_step, self._env_action_discrete, self.rng.random, None
+        size = self._noise_size()
+        if size is None:
+            return (act_packed, policy_packed, learn_step_kernel(self.critic_kind), self._env_action,
+                    self.rng.standard_normal, None)
+        act, policy, learn_step = vector_step_functions(self.critic_kind, size)
+        return act, policy, learn_step, self._env_action_vector, self.rng.standard_normal, size
+
+    def _predict_discrete(self, batch: np.ndarray, deterministic: bool) -> np.ndarray:
+        """int64 actions ``start + b`` for each row of ``batch``: the greedy b, or a sample of pi(.|s) (one uniform each)."""
+        a = self.actor_cmac
+        actions = np.empty(batch.shape[0], dtype=np.int64)
+        for i, row in enumerate(batch):
+            u = 0.0 if deterministic else self.rng.random()
+            sampled, greedy, _ = policy_discrete_step(row, self.w, a.low, a.high, a.offsets, a.M, a.N, a.mode,
+                                                      self._idx_a, self.hyperparameters["tau"], u, self._prefs,
+                                                      self._probs)
+            actions[i] = self.action_start + (greedy if deterministic else sampled)
+        return actions
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = False):
         """SB3's ``predict``: the action(s) for one observation or a batch.
@@ -326,7 +406,11 @@ class BaseAgent:
         (D,) for an observation of the observation space's shape, (n, D) for
         a batch of shape (n, obs_dim); float32, within the action space. Deterministic
         actions are the actor's mean (eq. 10); otherwise eq. (11)'s noise is
-        added, drawn from the agent's Generator.
+        added, drawn from the agent's Generator. On ``Discrete(n, start)``:
+        int64 actions of shape () for one observation, (n,) for a batch;
+        deterministic is the greedy action (the largest preference, the
+        lowest index on ties), otherwise a sample of pi(.|s) (one uniform
+        draw of the agent's Generator per observation).
         """
         obs = np.asarray(observation)
         if obs.dtype.kind not in "fiu":  # complex, bool, object, str: not silently cast
@@ -343,6 +427,9 @@ class BaseAgent:
                 f"please use {shape} or (n_env, {', '.join(map(str, shape))}) for the observation shape.")
         if not np.all(np.isfinite(batch)):
             raise ValueError(f"observation must be finite, got {observation!r}")
+        if self.discrete:
+            actions = self._predict_discrete(np.ascontiguousarray(batch), deterministic)
+            return (actions if obs.ndim == 2 else actions.reshape(())), state
         actions = np.empty((batch.shape[0], self.action_dim), dtype=np.float32)
         size = self._noise_size()
         env_action = self._env_action if size is None else self._env_action_vector
@@ -382,6 +469,12 @@ class BaseAgent:
         ``self.logger``: printed if ``verbose >= 1``, to TensorBoard with
         ``tensorboard_log``, or to a logger given to :meth:`set_logger`.
 
+        On a vector env (SB3's ``VecEnv`` of several envs, a ``SubprocVecEnv``,
+        a Gymnasium vector env) every step steps all n envs and applies their
+        transitions in the order env 0, 1, ..., n-1, each with its own
+        eligibility trace (:mod:`kac_gym.agents.api.vec_learn`);
+        ``total_timesteps`` counts the env steps of all envs, as in SB3.
+
         Args:
             total_timesteps: env steps to run, an integer (or an integral
                 float such as ``1e5``).
@@ -416,17 +509,18 @@ class BaseAgent:
             cb.init_callback(self)
             cb.on_training_start(locals(), globals())
             cb.on_rollout_start()
+        if isinstance(env, VecEnvs):  # n envs at once, in a fixed order (kac_gym.agents.api.vec_learn)
+            learn_vec_envs(self, target, cb, bar, log_interval, dump_steps, next_dump)
+            self._warn_if_diverged()
+            if cb is not None:
+                cb.on_rollout_end()
+                cb.on_training_end()
+            return self
         packed = self._packed_args()
         obs_shape = self.observation_space.shape  # checked at every step (observation_checks)
-        # the step body of one action (kac_gym.agents.loops.step) or of D (kac_gym.agents.loops.vector_step)
-        size = self._noise_size()
-        if size is None:
-            act, policy, learn_step = act_packed, policy_packed, learn_step_kernel(self.critic_kind)
-            env_action = self._env_action
-        else:
-            act, policy, learn_step = vector_step_functions(self.critic_kind, size)
-            env_action = self._env_action_vector
-        draw = self.rng.standard_normal
+        # the step body of one action, of D or of Discrete(n) (_step_functions)
+        act, policy, learn_step, env_action, draw, size = self._step_functions()
+        spread = "entropy" if self.discrete else "sigma"  # the sigma slot's log name: the policy's entropy
         P, p_diag, trace, support = self._critic_arrays()
         cached = False  # the cells of obs are already in packed[0] (obs is the last s')
         obs = self._reset_env() if self._last_obs is None else self._last_obs
@@ -464,7 +558,7 @@ class BaseAgent:
                     dump = dump or bool(log_interval and self._episode_num % log_interval == 0)
                     ep_reward, ep_len = 0.0, 0
                 if dump:
-                    self.dump_logs({"td_error": sums[FP_SUM_TD_ERROR], "sigma": sums[FP_SUM_SIGMA],
+                    self.dump_logs({"td_error": sums[FP_SUM_TD_ERROR], spread: sums[FP_SUM_SIGMA],
                                     "value": sums[FP_SUM_VALUE]}, int(sums[FP_SUM_STEPS]))
                     sums[FP_SUM_TD_ERROR:] = 0.0
                     next_dump = self.num_timesteps + dump_steps
@@ -618,6 +712,10 @@ class BaseAgent:
                 every trial starts from uniform(l, h) per variable (default:
                 the env's own start distribution).
         """
+        if isinstance(self.env, VecEnvs):
+            raise ValueError(f"learn_trials runs one built-in env in the fused loop, not a "
+                             f"{type(self.env.venv).__name__} of {self.env.num_envs} envs; pass the env itself "
+                             f"(set_env), or use learn(total_timesteps) on the vector env")
         return run_learn_trials(self, max_trials, max_steps, stop_on_success, record_trajectory,
                                 total_timesteps, reset_options)
 

@@ -1,11 +1,11 @@
-"""What an agent accepts as its env: a Gymnasium env, an env id, or an SB3 ``VecEnv`` of one env.
+"""What an agent accepts as its env: a Gymnasium env, an env id, or a vector env.
 
 The agents step one Gymnasium env directly (``learn``) or its dynamics
 kernel (``learn_trials``), so an SB3 ``DummyVecEnv`` holding one env is
-unwrapped to that env, as SB3 wraps a Gymnasium env in one; a ``VecEnv``
-of several envs, or one whose env lives in another process
-(``SubprocVecEnv``) or behind a ``VecEnvWrapper`` that would be bypassed
-(``VecNormalize``, ...), is refused.
+unwrapped to that env, as SB3 wraps a Gymnasium env in one. Any other SB3
+``VecEnv`` (several envs, a ``SubprocVecEnv``, a ``VecEnvWrapper``) and
+Gymnasium's vector envs are stepped as they are, all their envs at once
+(:mod:`kac_gym.agents.api.vec_envs`, :mod:`kac_gym.agents.api.vec_learn`).
 
 :func:`check_spaces_match` is SB3's ``check_for_correct_spaces``: an env
 given to ``set_env`` / ``load(env=...)`` must have the agent's observation
@@ -39,29 +39,16 @@ def is_vec_env(env) -> bool:
 
 
 def unwrap_vec_env(env):
-    """The one Gymnasium env inside an SB3 ``DummyVecEnv``; any other object unchanged.
-
-    Raises ``ValueError`` for a ``VecEnv`` of ``n_envs > 1`` and for one
-    whose env can not be stepped directly.
-    """
-    if not is_vec_env(env):
+    """The one Gymnasium env inside an SB3 ``DummyVecEnv`` of one env; any other object unchanged."""
+    if not is_vec_env(env) or env.num_envs != 1:
         return env
-    n_envs = env.num_envs
-    if n_envs != 1:
-        raise ValueError(
-            f"the kac_gym agents learn online from one env, got a {type(env).__name__} with "
-            f"n_envs={n_envs}; pass a VecEnv of one env (DummyVecEnv([make_env])) or the env itself")
     dummy = _sb3_class(_DUMMY_VEC_ENV_MODULE, "DummyVecEnv")
     if dummy is None or not isinstance(env, dummy):
-        raise ValueError(
-            f"a {type(env).__name__} can not be unwrapped: the kac_gym agents step the Gymnasium env "
-            f"itself, so only a DummyVecEnv of one env is accepted (VecEnv wrappers such as "
-            f"VecNormalize would be bypassed, a SubprocVecEnv's env lives in another process); "
-            f"use Gymnasium wrappers on the env instead")
+        return env
     return env.envs[0]
 
 
-def check_spaces_match(env, observation_space: gym.spaces.Box, action_space: gym.spaces.Box) -> None:
+def check_spaces_match(env, observation_space: gym.spaces.Box, action_space) -> None:
     """Raise ``ValueError`` unless ``env``'s spaces equal the agent's (SB3's ``check_for_correct_spaces``).
 
     Equal means what ``gymnasium.spaces.Box.__eq__`` checks: same class,
@@ -77,7 +64,13 @@ def check_spaces_match(env, observation_space: gym.spaces.Box, action_space: gym
 
 
 def space_difference(expected, got) -> str:
-    """How Box ``got`` differs from Box ``expected`` (``""`` if it does not)."""
+    """How space ``got`` differs from ``expected`` (a Box or a Discrete; ``""`` if it does not)."""
+    if isinstance(expected, gym.spaces.Discrete):
+        if not isinstance(got, gym.spaces.Discrete):
+            return f"the env's space is a {type(got).__name__}, not a Discrete"
+        if (int(got.n), int(got.start)) != (int(expected.n), int(expected.start)):
+            return f"Discrete(n={int(got.n)}, start={int(got.start)}) != Discrete(n={int(expected.n)}, start={int(expected.start)})"
+        return ""
     if not isinstance(got, gym.spaces.Box):
         return f"the env's space is a {type(got).__name__}, not a Box"
     if got.shape != expected.shape:

@@ -35,6 +35,12 @@ ADAPTATION_DEFAULTS: dict = {
     "clip_aware": False,            # clipping-aware exploration and eq. (13)
 }
 
+#: the softmax actor's options (Discrete action spaces only, :mod:`kac_gym.agents.kernels.softmax_actor`),
+#: and their defaults; an agent on a Box action space has none of them in its hyperparameters
+DISCRETE_DEFAULTS: dict = {
+    "tau": 1.0,  # the temperature of pi(b|s) ~ exp(h(s, b) / tau)
+}
+
 #: full covariance for KAC(lambda) up to this many critic cells ("auto"), diagonal above
 FULL_P_MAX_CELLS = 1024
 

@@ -67,13 +67,13 @@ def unknown_hyperparameters(cls, hyperparameters: dict) -> list[str]:
     """The keys of ``hyperparameters`` that are not keyword arguments of the agent class ``cls``."""
     import inspect
 
-    from kac_gym.agents.api.generic_preset import ADAPTATION_DEFAULTS
+    from kac_gym.agents.api.generic_preset import ADAPTATION_DEFAULTS, DISCRETE_DEFAULTS
 
     known: set[str] = set()
     for klass in cls.__mro__:
         init = klass.__dict__.get("__init__")
         if init is not None:
             known |= set(inspect.signature(init).parameters)
-    known |= set(getattr(cls, "_own_hyperparameters", ())) | set(ADAPTATION_DEFAULTS)
+    known |= set(getattr(cls, "_own_hyperparameters", ())) | set(ADAPTATION_DEFAULTS) | set(DISCRETE_DEFAULTS)
     known -= {"self", "env", "seed", "verbose", "tensorboard_log", "own"}
     return sorted(str(key) for key in hyperparameters if key not in known)

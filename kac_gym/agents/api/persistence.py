@@ -8,6 +8,7 @@ eligibility trace for the others; :func:`stored_name` maps it.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import gymnasium as gym
@@ -179,7 +180,7 @@ def check_declared_weights(model, agent) -> None:
     costs nothing. Arrays below :data:`CHECKED_BYTES` are left to the
     header checks of ``read_into`` (which name a wrong dtype or shape).
     """
-    for name, count in (("w", agent.action_dim * agent.actor_cmac.num_cells), ("v", agent.critic_cmac.num_cells)):
+    for name, count in (("w", math.prod(agent._actor_shape())), ("v", agent.critic_cmac.num_cells)):
         if 8 * count < CHECKED_BYTES:
             continue
         size = model.declared_size(name)
@@ -190,13 +191,26 @@ def check_declared_weights(model, agent) -> None:
                                                     f"of the {count} float64 weights its hyperparameters need")
 
 
-def space_to_json(space: gym.spaces.Box) -> dict:
+def space_to_json(space) -> dict:
+    """A Box's bounds, shape and dtype, or ``{"type": "Discrete", "n", "start"}``."""
+    if isinstance(space, gym.spaces.Discrete):
+        return {"type": "Discrete", "n": int(space.n), "start": int(space.start)}
     return {"low": space.low.tolist(), "high": space.high.tolist(),
             "shape": list(space.shape), "dtype": str(space.dtype)}
 
 
-def space_from_json(data: dict) -> gym.spaces.Box:
-    """A 1-D float Box from its JSON form (any other dtype or shape is refused)."""
+def space_from_json(data: dict):
+    """A 1-D float Box (or a Discrete) from its JSON form (any other dtype or shape is refused)."""
+    if "type" in data:
+        if data["type"] != "Discrete":
+            raise ValueError(f"space type must be 'Discrete' (or absent: a Box), got {data['type']!r}")
+        from kac_gym.agents.limits import MAX_DISCRETE_ACTIONS, MIN_DISCRETE_ACTIONS
+
+        n = check_int("Discrete n", data["n"], MIN_DISCRETE_ACTIONS, MAX_DISCRETE_ACTIONS)
+        start = data["start"]
+        if isinstance(start, bool) or not isinstance(start, int) or abs(start) > 2**62:
+            raise ValueError(f"Discrete start must be an integer, got {start!r}")
+        return gym.spaces.Discrete(n, start=start)
     if data["dtype"] not in ("float32", "float64"):
         raise ValueError(f"space dtype must be float32 or float64, got {data['dtype']!r}")
     shape = data["shape"]

@@ -67,6 +67,9 @@ def run_learn_trials(agent, max_trials, max_steps, stop_on_success, record_traje
     env = agent._require_env()
     base = env.unwrapped
     env_kind, success_on_goal, default_steps = trial_protocol(base, "learn_trials")
+    if getattr(agent, "discrete", False):
+        raise ValueError("learn_trials runs the paper's envs with their Box action; this agent's action space is "
+                         "Discrete (its env's wrappers change the action space): use learn(total_timesteps)")
     if agent.action_dim != 1:
         raise ValueError(f"learn_trials runs the paper's envs with their one-dimensional action; this agent has "
                          f"{agent.action_dim} action dimensions (its env's wrappers change the action space): "

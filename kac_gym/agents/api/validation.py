@@ -8,9 +8,9 @@ import numbers
 import gymnasium as gym
 import numpy as np
 
-from kac_gym.agents.limits import MAX_TIMESTEPS, check_int
+from kac_gym.agents.limits import MAX_DISCRETE_ACTIONS, MAX_TIMESTEPS, MIN_DISCRETE_ACTIONS, check_int
 
-__all__ = ["check_box", "check_choice", "check_float", "check_timesteps", "finite_observation",
+__all__ = ["check_action_space", "check_box", "check_choice", "check_float", "check_timesteps", "finite_observation",
            "resolve_ranges"]
 
 
@@ -51,6 +51,29 @@ def check_box(name: str, space) -> gym.spaces.Box:
     if len(space.shape) != 1:
         raise ValueError(f"{name} must be 1-D, got shape {space.shape}")
     return space
+
+
+#: what the agents take as an action space, for the error of any other
+SUPPORTED_ACTION_SPACES = (f"a 1-D gymnasium.spaces.Box (bounded) or Discrete(n) with "
+                           f"{MIN_DISCRETE_ACTIONS} <= n <= {MAX_DISCRETE_ACTIONS}")
+
+
+def check_action_space(space):
+    """``space`` if the agents take it (a 1-D Box, or Discrete(n) with 2 <= n <= 64), else ``ValueError``.
+
+    The message names what is supported: MultiDiscrete, MultiBinary, Dict,
+    Tuple and the rest are refused.
+    """
+    if isinstance(space, gym.spaces.Discrete):
+        n = int(space.n)
+        if not MIN_DISCRETE_ACTIONS <= n <= MAX_DISCRETE_ACTIONS:
+            raise ValueError(f"action_space Discrete({n}) is not supported: the softmax actor takes Discrete(n) "
+                             f"with {MIN_DISCRETE_ACTIONS} <= n <= {MAX_DISCRETE_ACTIONS}")
+        return space
+    if not isinstance(space, gym.spaces.Box):
+        raise ValueError(f"action_space {type(space).__name__} is not supported: the agents take "
+                         f"{SUPPORTED_ACTION_SPACES}, got {space!r}")
+    return check_box("action_space", space)
 
 
 def resolve_ranges(obs_space, low, high, n):
