@@ -46,8 +46,8 @@ def test_gym_refuses_another_protocol_and_bad_envs(tmp_path, capsys):
         run_cli(*TINY, "--algos", "ac", "--budget", 600, "--out", tmp_path)
     assert "budget" in capsys.readouterr().err
     with pytest.raises(SystemExit):
-        run_cli("gym", "--env", "CartPole-v1", "--algos", "ac", "--out", tmp_path / "c", "--quiet")
-    assert "Box action" in capsys.readouterr().err
+        run_cli("gym", "--env", "Blackjack-v1", "--algos", "ac", "--out", tmp_path / "c", "--quiet")
+    assert "needs a Box observation" in capsys.readouterr().err
 
 
 def test_gym_sb3_run(tmp_path):
@@ -143,3 +143,19 @@ def test_gym_on_inverted_pendulum_with_controls(tmp_path):
     protocol = json.loads((tmp_path / "config.json").read_text())["commands"]["gym"]["protocol"]
     assert protocol["target"] == 950.0 and len(protocol["env_entry_kac"]["obs_low"]) == 4
     assert protocol["env_entry_frozen"] == protocol["env_entry_kac"] and "env_entry_random" not in protocol
+
+
+def test_gym_runs_discrete_actions_for_ours_the_controls_and_dqn(tmp_path, capsys):
+    """CartPole-v1 (Discrete(2)): the softmax actor, the controls and DQN; SAC is refused there, DQN on a Box."""
+    from bench_helpers import usage_error
+
+    pytest.importorskip("stable_baselines3")
+    run_cli("gym", "--env", "CartPole-v1", "--algos", "ac,frozen,random,dqn", "--runs", 1, "--budget", 300,
+            "--eval-every", 150, "--eval-episodes", 2, "--workers", 1, "--quiet", "--no-plots", "--out", tmp_path)
+    runs = read(tmp_path, "gym_runs.csv")
+    assert list(runs["algo"]) == ["ac", "frozen", "random", "dqn"] and (runs["trials"] == 2).all()
+    assert (runs["final_return"] > 0).all()
+    err = usage_error(capsys, "gym", "--env", "CartPole-v1", "--algos", "ac,sac", "--out", tmp_path / "s", "--quiet")
+    assert "--env 'CartPole-v1' has a Discrete action space, which sac can not take" in err
+    err = usage_error(capsys, *TINY, "--algos", "dqn", "--out", tmp_path / "d")
+    assert "--env 'Pendulum-v1' has a Box action space, which dqn can not take" in err

@@ -1,4 +1,4 @@
-"""SB3 VecEnvs: a DummyVecEnv of one env is unwrapped (as SB3 wraps a gym env); more envs are refused."""
+"""SB3 VecEnvs: a DummyVecEnv of one env is unwrapped (as SB3 wraps a gym env); other VecEnvs are stepped as they are."""
 
 import pytest
 
@@ -36,17 +36,20 @@ def test_vec_env_of_one_env_is_unwrapped(cls):
 
 
 @pytest.mark.parametrize("cls", AGENTS)
-def test_vec_env_of_two_envs_is_refused(cls):
-    with pytest.raises(ValueError, match="n_envs=2"):
-        cls(_vec("KACCartPole-v0", n=2))
+def test_vec_env_of_two_envs_is_stepped_as_one(cls):
+    """n_envs > 1 is learned from, all envs at once (tests/test_many_envs.py); it is not unwrapped."""
+    venv = _vec("KACCartPole-v0", n=2)
+    agent = cls(venv, seed=0)
+    assert agent.env.venv is venv and agent.get_env() is venv
     agent = cls("KACCartPole-v0", seed=0)
-    with pytest.raises(ValueError, match="n_envs=2"):
-        agent.set_env(_vec("KACCartPole-v0", n=2))
+    agent.set_env(venv)
+    assert agent.learn(100).num_timesteps == 100
 
 
-def test_vec_env_wrapper_is_refused():
-    with pytest.raises(ValueError, match="only a DummyVecEnv of one env"):
-        KACAgent(VecMonitor(DummyVecEnv([lambda: gym.make("KACCartPole-v0")])))
+def test_vec_env_wrapper_is_stepped_through_the_wrapper():
+    venv = VecMonitor(DummyVecEnv([lambda: gym.make("KACCartPole-v0")]))
+    agent = KACAgent(venv)
+    assert agent.env.venv is venv and agent.get_env() is venv
 
 
 @pytest.mark.parametrize("cls", AGENTS)

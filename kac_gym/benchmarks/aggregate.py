@@ -69,7 +69,7 @@ RANDOM = "random"
 OURS = ("kac", "fast-ahc", "ac")
 PPO = "ppo"
 #: the SB3 algorithms kac-bench runs (their time ratios to the best of ours)
-SB3_ALGOS = ("ppo", "sac", "td3", "ddpg", "a2c")
+SB3_ALGOS = ("ppo", "sac", "td3", "ddpg", "a2c", "dqn")
 RESAMPLES = 2000
 SEED = 0
 LEVEL = 0.95

@@ -80,7 +80,12 @@ class RandomAgent:
         self.hyperparameters: dict = {}  # none: kept for the benchmark's records
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = False):
-        """A uniform random action in the env's action box, ``(action, None)``."""
+        """A uniform random action in the env's action box (or of its Discrete actions, int64), ``(action, None)``."""
+        import gymnasium as gym
+
+        if isinstance(self.action_space, gym.spaces.Discrete):
+            return np.asarray(int(self.action_space.start) + self.rng.integers(int(self.action_space.n)),
+                              dtype=np.int64), None
         low, high = self.action_space.low, self.action_space.high
         return (low + (high - low) * self.rng.uniform(0.0, 1.0, size=low.shape)).astype(low.dtype), None
 

@@ -66,6 +66,7 @@ class VecEnvs:
         #: envs whose next step is their reset (Gymnasium's NEXT_STEP mode)
         self.resetting = np.zeros(self.num_envs, dtype=bool)
         self._local = self._local_env(gym)
+        self._remote = None  # the first env's copy, if it lives in another process (unwrapped)
 
     def _local_env(self, gym):
         """One of the envs, if it lives in this process (its preset, its warm-up), else None."""
@@ -90,8 +91,17 @@ class VecEnvs:
 
     @property
     def unwrapped(self):
-        """The first env unwrapped if it is in this process (its preset), else a stand-in."""
-        return self._local.unwrapped if self._local is not None else _NoLocalEnv()
+        """The first env unwrapped (its preset is looked up by its class): the env itself if it is in this
+        process, else a copy sent by its process (``get_attr``), else (not picklable) a stand-in."""
+        if self._local is not None:
+            return self._local.unwrapped
+        if self._remote is None:
+            try:
+                self._remote = (self.venv.get_attr("unwrapped", [0]) if self.sb3 else
+                                self.venv.get_attr("unwrapped"))[0]
+            except Exception:  # an env that can not be pickled, or a vector env without sub-envs
+                self._remote = _NoLocalEnv()
+        return self._remote
 
     def warmup_env(self):
         """The env ``obs_range="warmup"`` steps: the first one, if it is in this process, else ``ValueError``."""

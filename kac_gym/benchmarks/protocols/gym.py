@@ -1,4 +1,4 @@
-"""``kac-bench gym``: any Gymnasium env with a Box action, evaluation-return protocol.
+"""``kac-bench gym``: any Gymnasium env with a Box or a Discrete action, evaluation-return protocol.
 
 Same machinery as the other table commands: ``config.json`` protocol check,
 run-major jobs with ``run_seed`` seeds, the results store (``gym_runs.csv``
@@ -20,10 +20,11 @@ seed). The mean of those episode returns is one point of the learning curve.
 - the no-learning controls (``--algos frozen,random``): ``frozen`` is KAC
   with alpha = beta = 0 (it runs ``learn()`` and learns nothing; its
   deterministic action is the actor's mean 0, the middle of the action
-  box); ``random`` is not trained and acts uniformly at random in the
+  box; on a Discrete action the greedy action of equal preferences, the
+  first one); ``random`` is not trained and acts uniformly at random in the
   evaluations too (its own seeded stream);
-- the agents' multi-dimensional actions are not supported: an env with an
-  action of more than one dimension is refused for them (SB3 runs it);
+- a Discrete action takes the agents' softmax actor (and SB3's DQN, PPO,
+  A2C; SAC / TD3 / DDPG are refused there, DQN on a Box);
 - SB3: one ``learn(budget)`` with a callback that evaluates every
   ``eval_every`` steps; ``normalize = true`` in the hyperparameter file wraps
   the training env in ``VecNormalize`` (the zoo setting), and the evaluation
@@ -257,17 +258,24 @@ def env_factory(args, env_args: dict):
 
     from kac_gym.agents import ALGOS, CONTROLS
 
-    ours = [a.strip().lower() for a in args.algos.split(",") if a.strip().lower() in {*ALGOS, *CONTROLS}]
-    _check_env(args.env, env_args, ours)
+    algos = [a.strip().lower() for a in args.algos.split(",") if a.strip()]
+    ours = [a for a in algos if a in {*ALGOS, *CONTROLS}]
+    _check_env(args.env, env_args, ours, algos)
     return lambda: gym.make(args.env, **env_args)
 
 
-def _check_env(env_id: str, env_args: dict, ours: list[str] | None = None):
-    """The env exists and has a Box observation and a Box action; a vector action for ``ours``.
+#: SB3 algorithms of Box actions only, and of Discrete actions only
+BOX_ONLY_SB3, DISCRETE_ONLY_SB3 = ("sac", "td3", "ddpg"), ("dqn",)
+
+
+def _check_env(env_id: str, env_args: dict, ours: list[str] | None = None, algos: list[str] | None = None):
+    """The env exists and has a Box observation and a Box or Discrete action; a vector action for ``ours``.
 
     ``ours``: the kac_gym agents and controls asked for; their actor takes a
-    Box action of shape (D,) (one weight row per dimension), so a matrix
-    action is refused for them.
+    Box action of shape (D,) (one weight row per dimension) or a Discrete one
+    (the softmax actor), so a matrix action is refused for them. ``algos``:
+    every algorithm asked for, checked against the action space (SAC, TD3
+    and DDPG need a Box, DQN a Discrete).
     """
     import gymnasium as gym
 
@@ -278,13 +286,19 @@ def _check_env(env_id: str, env_args: dict, ours: list[str] | None = None):
     except (gym.error.Error, TypeError, ValueError) as exc:
         raise UsageError(f"--env {env_id!r}: {exc}") from exc
     try:
-        if not isinstance(env.action_space, gym.spaces.Box):
+        discrete = isinstance(env.action_space, gym.spaces.Discrete)
+        if not (discrete or isinstance(env.action_space, gym.spaces.Box)):
             raise UsageError(f"--env {env_id!r} has a {type(env.action_space).__name__} action "
-                             "space; kac-bench gym needs a Box action")
+                             "space; kac-bench gym needs a Box or a Discrete action")
+        wrong = [a for a in algos or [] if a in (BOX_ONLY_SB3 if discrete else DISCRETE_ONLY_SB3)]
+        if wrong:
+            raise UsageError(f"--env {env_id!r} has a {type(env.action_space).__name__} action space, which "
+                             f"{', '.join(wrong)} can not take (SAC, TD3 and DDPG need a Box action, DQN a "
+                             f"Discrete one)")
         if not isinstance(env.observation_space, gym.spaces.Box):
             raise UsageError(f"--env {env_id!r} has a {type(env.observation_space).__name__} "
                              "observation space; kac-bench gym needs a Box observation")
-        if ours and len(env.action_space.shape) != 1:
+        if ours and not discrete and len(env.action_space.shape) != 1:
             raise UsageError(f"--env {env_id!r}: action_space must have shape (D,), got "
                              f"{env.action_space.shape}: the kac_gym agents ({', '.join(ours)}) take a vector "
                              f"action; run SB3 algorithms only on this env (e.g. --algos sac,ppo)")

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-SB3_ALGOS = ("sac", "td3", "ddpg", "ppo", "a2c")
+SB3_ALGOS = ("sac", "td3", "ddpg", "ppo", "a2c", "dqn")
 OFF_POLICY_ALGOS = ("sac", "td3", "ddpg")   # ~100x slower per step than PPO / A2C here
 FILE_NAME = "sb3_hyperparams.toml"
 NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
@@ -72,5 +72,5 @@ def build_sb3_model(algo: str, env, seed: int, hyperparams: dict):
                        "ornstein-uhlenbeck": OrnsteinUhlenbeckActionNoise}[noise_type]
         kwargs["action_noise"] = noise_class(mean=np.zeros(n), sigma=noise_std * np.ones(n))
     model_class = {"sac": sb3.SAC, "td3": sb3.TD3, "ddpg": sb3.DDPG, "ppo": sb3.PPO,
-                   "a2c": sb3.A2C}[algo]
+                   "a2c": sb3.A2C, "dqn": sb3.DQN}[algo]
     return model_class(policy, env, seed=seed, device="cpu", verbose=0, **kwargs)

@@ -107,7 +107,7 @@ def tune_command(args):
     from kac_gym.benchmarks.tune.objective import TrialSetup
     from kac_gym.benchmarks.tune.space import search_space
 
-    space = search_space(args.algo, fixed)
+    space = search_space(args.algo, fixed, discrete="tau" in current)
     if not space:
         raise UsageError("--agent-arg fixes every searched hyperparameter; nothing to tune")
     setup = TrialSetup(env=args.env, algo=args.algo, budget=args.budget, eval_every=_eval_every(args),

@@ -10,6 +10,9 @@ the generic preset (:mod:`kac_gym.agents.generic_preset`: gamma 0.99, alpha
 - ``["float", low, high]``: uniform in [low, high] (k1: exploration std
   k1 / 2 in [0.1, 1] action units; lam).
 
+On a Discrete action space the softmax actor's temperature ``tau``
+(``["log", 0.1, 10.0]``) takes the place of k1, which plays no part there.
+
 A hyperparameter given with ``--agent-arg`` is fixed, not searched.
 """
 
@@ -28,9 +31,18 @@ SPACES = {
 }
 
 
-def search_space(algo: str, fixed: dict) -> dict:
-    """The space of ``algo`` without the hyperparameters in ``fixed`` (given by ``--agent-arg``)."""
-    return {name: list(spec) for name, spec in SPACES[algo].items() if name not in fixed}
+#: the softmax actor's exploration (Discrete actions), in the place of k1
+DISCRETE_SPACE = {"tau": ["log", 0.1, 10.0]}
+
+
+def search_space(algo: str, fixed: dict, discrete: bool = False) -> dict:
+    """The space of ``algo`` without the hyperparameters in ``fixed`` (given by ``--agent-arg``);
+    with ``discrete``, tau in the place of k1."""
+    space = SPACES[algo]
+    if discrete:
+        space = {("tau" if name == "k1" else name): (DISCRETE_SPACE["tau"] if name == "k1" else spec)
+                 for name, spec in space.items()}
+    return {name: list(spec) for name, spec in space.items() if name not in fixed}
 
 
 def suggest(trial, space: dict) -> dict:
