@@ -140,3 +140,14 @@ def test_tune_usage_errors(tmp_path, capsys, monkeypatch):
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "optuna" else real(name, *a))
     assert 'pip install "kac-gym[tune]"' in usage_error(capsys, *TINY, "--trials", 1, "--out", tmp_path / "y")
+
+
+def test_a_discrete_action_searches_tau_in_the_place_of_k1():
+    from kac_gym.benchmarks.tune.space import SPACES, search_space
+
+    for algo in SPACES:
+        box, discrete = search_space(algo, {}), search_space(algo, {}, discrete=True)
+        assert box == {name: list(spec) for name, spec in SPACES[algo].items()} and "tau" not in box
+        assert list(discrete) == [("tau" if name == "k1" else name) for name in box]
+        assert discrete["tau"] == ["log", 0.1, 10.0] and discrete["alpha"] == box["alpha"]
+    assert "tau" not in search_space("ac", {"tau": 0.5}, discrete=True)
