@@ -46,6 +46,8 @@ ACCEPTED = {
     "ddpg": _OFF_POLICY,
     "ppo": (*_ON_POLICY, "batch_size", "n_epochs", "clip_range", "clip_range_vf", "target_kl"),
     "a2c": (*_ON_POLICY, "rms_prop_eps", "use_rms_prop"),
+    "dqn": (*_OFF_POLICY, "stats_window_size", "target_update_interval", "exploration_fraction",
+            "exploration_initial_eps", "exploration_final_eps", "max_grad_norm"),
 }
 #: kac-bench's own keys (popped before the SB3 class is built)
 OWN_KEYS = ("policy", "noise_type", "noise_std")
@@ -85,6 +87,9 @@ RULES = {
     "gae_lambda": _real(0.0, 1.0),
     "vf_coef": _real(0.0, 1e3),
     "max_grad_norm": _real(0.0, 1e6, low_open=True),
+    "exploration_fraction": _real(0.0, 1.0),
+    "exploration_initial_eps": _real(0.0, 1.0),
+    "exploration_final_eps": _real(0.0, 1.0),
     "normalize_advantage": ("bool",),
     "n_epochs": _int(1, 1000),
     "clip_range": _real(0.0, 1e3, low_open=True),
