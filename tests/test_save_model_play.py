@@ -75,13 +75,7 @@ def test_play_usage_errors(model, tmp_path, capsys):
                                                     "KACCartPole-v0", "--episodes", 0)
 
 
-@pytest.mark.skipif(importlib.util.find_spec("moviepy") is not None, reason="moviepy is installed")
-def test_video_without_moviepy_names_the_extra(model, tmp_path, capsys):
-    err = usage_error(capsys, "play", model, "--env", "KACCartPole-v0", "--video", tmp_path)
-    assert 'pip install "kac-gym[video]"' in err
-
-
-@pytest.mark.skipif(importlib.util.find_spec("moviepy") is None, reason="needs moviepy (video extra)")
+@pytest.mark.skipif(importlib.util.find_spec("av") is None, reason="needs PyAV (video extra)")
 def test_video_of_a_saved_agent(model, tmp_path):
     pytest.importorskip("pygame")
     assert run_cli("play", model, "--env", "KACCartPole-v0", "--max-episode-steps", 50,

@@ -37,6 +37,7 @@ OPTION_CAPS = {
     "eval_every": MAX_TIMESTEPS, "eval_episodes": 10_000, "off_policy_runs": 10**6,
     "steps": 100_000,  # energy: 0.2 s steps of one unforced trial (5.6 h simulated)
     "at_steps": MAX_TIMESTEPS, "resamples": 1_000_000,  # aggregate
+    "episodes": 10_000, "max_episode_steps": MAX_STEPS,  # play
 }
 #: the closed range of each float option (finite; NaN and infinities are refused)
 FLOAT_RANGES = {

@@ -73,7 +73,10 @@ class Viewer:
             pygame.display.flip()
             self.clock.tick(self.fps)
             return None
-        return np.ascontiguousarray(np.transpose(pygame.surfarray.array3d(surface), axes=(1, 0, 2)))
+        # the surface's RGB bytes, row by row: one copy (surfarray's (width, height) array
+        # transposed would cost two, the slower part of a recorded video's step)
+        rgb = pygame.image.tobytes(surface, "RGB")
+        return np.frombuffer(bytearray(rgb), dtype=np.uint8).reshape(self.height, self.width, 3)
 
     def close(self) -> None:
         """Close the window (only ``"human"`` mode opens one)."""
