@@ -12,7 +12,6 @@ import pytest
 from bench_helpers import run_cli, usage_error
 
 from kac_gym import KACAgent
-from kac_gym.benchmarks import play, video
 from kac_gym.benchmarks.checks import MAX_SEED, OPTION_CAPS
 from kac_gym.benchmarks.cli import build_parser
 
@@ -63,6 +62,8 @@ def test_frames_are_streamed_to_the_file(tmp_path):
 
     rng = np.random.default_rng(0)
     path = tmp_path / "noise.mp4"
+    from kac_gym.benchmarks import video
+
     with video.mp4_writer(path, fps=50) as write:
         sizes = []
         for _ in range(60):
@@ -76,6 +77,8 @@ def test_frames_are_streamed_to_the_file(tmp_path):
 @needs_video
 def test_odd_frame_sizes_are_padded(tmp_path):
     import numpy as np
+
+    from kac_gym.benchmarks import video
 
     with video.mp4_writer(tmp_path / "odd.mp4", fps=15) as write:
         for _ in range(3):
@@ -109,6 +112,8 @@ def test_a_full_disk_is_an_error_and_leaves_no_partial_video(model, tmp_path, ca
     capsys.readouterr()
     # fails on the first write, half-way, or on the trailer (the index, MP4's moov atom)
     room = {0: 0, "half": size // 2, "all but the index": size - 64}[room]
+    from kac_gym.benchmarks import video
+
     real_open = video.atomic_open
 
     @contextlib.contextmanager
@@ -129,6 +134,8 @@ def test_a_full_disk_does_not_replace_an_older_video(model, tmp_path, capsys, mo
     folder = tmp_path / "videos"
     folder.mkdir()
     (folder / "kac-episode-0.mp4").write_bytes(b"the older video")
+    from kac_gym.benchmarks import video
+
     real_open = video.atomic_open
 
     @contextlib.contextmanager
@@ -206,9 +213,9 @@ def test_model_path_errors(tmp_path, capsys, case):
     (["--seed", -1], f"--seed must be in [0, {MAX_SEED}] (got -1)"),
     (["--seed", 2**70], f"--seed must be in [0, {MAX_SEED}] (got {2**70})"),
     (["--seed", MAX_SEED, "--episodes", 2], "--seed + --episodes - 1 must be <="),
-    (["--episodes", 10**9], f"--episodes must be <= {OPTION_CAPS['episodes']} (got {10**9})"),
+    (["--episodes", 10**9], f"--episodes must be <= 10000 (got {10**9})"),
     (["--episodes", 0], "--episodes must be >= 1 (got 0)"),
-    (["--max-episode-steps", 10**12], f"--max-episode-steps must be <= {OPTION_CAPS['max_episode_steps']}"),
+    (["--max-episode-steps", 10**12], "--max-episode-steps must be <= 4194304"),
     (["--max-episode-steps", 0], "--max-episode-steps must be >= 1 (got 0)"),
 ])
 def test_numbers_are_capped(model, capsys, argv, message):
@@ -237,5 +244,7 @@ def test_the_extras_play_imports_are_the_packages_extras():
 
     extras = tomllib.loads((Path(__file__).parent.parent / "pyproject.toml").read_text())[
         "project"]["optional-dependencies"]
+    from kac_gym.benchmarks import play
+
     for _, package, extra in play.VIDEO_NEEDS:
         assert any(req.startswith(package) for req in extras[extra]), (package, extra)
