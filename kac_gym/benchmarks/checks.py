@@ -38,6 +38,7 @@ OPTION_CAPS = {
     "steps": 100_000,  # energy: 0.2 s steps of one unforced trial (5.6 h simulated)
     "at_steps": MAX_TIMESTEPS, "resamples": 1_000_000,  # aggregate
     "startup_trials": MAX_TRIALS, "selection_seeds": 1000,  # tune (MAX_SEEDS_PER_STUDY)
+    "episodes": 10_000, "max_episode_steps": MAX_STEPS,  # play
 }
 #: the closed range of each float option (finite; NaN and infinities are refused)
 FLOAT_RANGES = {
