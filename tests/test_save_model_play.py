@@ -82,3 +82,43 @@ def test_video_of_a_saved_agent(model, tmp_path):
                    "--video", tmp_path / "videos") == 0
     videos = list((tmp_path / "videos").glob("*.mp4"))
     assert len(videos) == 1 and videos[0].stat().st_size > 0
+
+
+def test_save_model_folder_errors(tmp_path, capsys):
+    """A file where OUT/models should be, a folder where a model should be: one-line errors."""
+    out = tmp_path / "out"
+    assert run_cli(*TINY_CARTPOLE, "--runs", 1, "--algos", "kac", "--workers", 1, "--out", out) == 0
+    (out / "models").write_text("not a folder")
+    err = usage_error(capsys, *TINY_CARTPOLE, "--runs", 2, "--algos", "kac", "--save-model",
+                      "--workers", 1, "--out", out)
+    assert f"--save-model's folder {out / 'models'}: not a folder" in err
+    (out / "models").unlink()
+    (out / "models" / "cartpole_kac_run1.zip").mkdir(parents=True)
+    err = usage_error(capsys, *TINY_CARTPOLE, "--runs", 2, "--algos", "kac", "--save-model",
+                      "--workers", 1, "--out", out)
+    assert f"cannot save the trained agent {out / 'models' / 'cartpole_kac_run1.zip'} (Is a directory)" in err
+
+
+def test_a_full_disk_while_saving_a_model_is_an_error_then_resumes(tmp_path, capsys, monkeypatch):
+    import errno
+    import os
+
+    from kac_gym.benchmarks import store
+
+    real_write = store.write_bytes_atomic
+
+    def full_disk(path, data, **kwargs):
+        if str(path).endswith(".zip"):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real_write(path, data, **kwargs)
+
+    monkeypatch.setattr(store, "write_bytes_atomic", full_disk)
+    argv = [*TINY_CARTPOLE, "--runs", 2, "--algos", "kac", "--save-model", "--workers", 1,
+            "--out", tmp_path]
+    err = usage_error(capsys, *argv)
+    assert "cannot save the trained agent" in err and "(No space left on device)" in err
+    assert not list((tmp_path / "models").iterdir())  # no partial model
+    monkeypatch.setattr(store, "write_bytes_atomic", real_write)
+    assert run_cli(*argv) == 0  # the disk has room again: the rerun resumes
+    assert sorted(p.name for p in (tmp_path / "models").iterdir()) == [
+        "cartpole_kac_run0.zip", "cartpole_kac_run1.zip"]

@@ -345,3 +345,24 @@ def _sb3_setup(env: str | None, path: str | None, algos: list[str],
         raise UsageError(f"--agent-arg applies to kac_gym agents only, not {bad}; "
                          "edit the hyperparameter file instead")
     return sb3_algos, hyperparams
+
+
+def require_writable_folder(path, option: str) -> Path:
+    """``path`` (the folder of ``option``) created if needed and checked writable, else ``UsageError``.
+
+    A file in its place, a path under a file and a folder that can not be written (``/proc``, no
+    write permission) are refused by name before any work, with a test file that is removed.
+    """
+    if not str(path).strip():
+        raise UsageError(f"{option} is empty; give a folder")
+    folder = Path(path)
+    if folder.exists() and not folder.is_dir():
+        raise UsageError(f"{option} {path}: not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".write-test-"):
+            pass
+    except OSError as exc:
+        raise UsageError(f"cannot write to {option} {path} ({exc.strerror or exc}); "
+                         "choose a writable folder") from None
+    return folder

@@ -193,6 +193,8 @@ def run_table(protocol, args):
             raise UsageError("--save-model: the cartpole and acrobot commands only (SB3 models: "
                              "train them with SB3 itself)")
         table.params["save_model"] = True
+        if (request.out / store.MODELS_DIR).exists():  # a file in its place, a read-only folder
+            checks.require_writable_folder(request.out / store.MODELS_DIR, "--save-model's folder")
     out = request.out
     try:
         store.check_config(out, table.command, table.resume_protocol or table.protocol)
@@ -227,12 +229,15 @@ def run_table(protocol, args):
         if resuming:  # this invocation adds runs: record it (a rerun that adds none writes nothing)
             store.record_config(out, table.command, table.protocol, runtime,
                                 with_sb3=table.with_sb3)
-        ran = execution.run_jobs(
-            jobs, total, table.task, table.params, done=done, record=results.record,
-            workers=args.workers, backend=args.backend, address=args.address,
-            progress=not args.quiet, desc=table.command,
-            warm_algos=table.algos if table.warm_algos is None else table.warm_algos,
-            warmup_params=table.warmup_params)
+        try:
+            ran = execution.run_jobs(
+                jobs, total, table.task, table.params, done=done, record=results.record,
+                workers=args.workers, backend=args.backend, address=args.address,
+                progress=not args.quiet, desc=table.command,
+                warm_algos=table.algos if table.warm_algos is None else table.warm_algos,
+                warmup_params=table.warmup_params)
+        except store.ModelNotSaved as exc:
+            raise UsageError(str(exc)) from None
         store.record_compile_times(out, table.command, ran.kernels)
     else:
         logging.getLogger("kac_bench").info("%s: all %d runs are in %s; nothing to run",

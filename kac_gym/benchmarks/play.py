@@ -22,10 +22,10 @@ from __future__ import annotations
 
 import importlib.util
 import math
-import tempfile
 from pathlib import Path
 
-from kac_gym.benchmarks.checks import MAX_SEED, UsageError, check_seed, require_range
+from kac_gym.benchmarks.checks import (MAX_SEED, UsageError, check_seed, require_range,
+                                       require_writable_folder)
 
 #: (module, package, extra) that --render and --video import
 RENDER_NEEDS = [("pygame", "pygame-ce", "render")]
@@ -72,23 +72,6 @@ def _check_numbers(args) -> None:
     check_seed(args.seed)
     if args.seed + args.episodes - 1 > MAX_SEED:
         raise UsageError(f"--seed + --episodes - 1 must be <= {MAX_SEED} (episode i uses seed + i)")
-
-
-def video_folder(path: str) -> Path:
-    """``--video``'s folder, created if needed and checked writable (a test file), else ``UsageError``."""
-    if not str(path).strip():
-        raise UsageError("--video is empty; give a folder for the videos")
-    folder = Path(path)
-    if folder.exists() and not folder.is_dir():
-        raise UsageError(f"--video {path}: not a folder")
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=folder, prefix=".write-test-"):
-            pass
-    except OSError as exc:
-        raise UsageError(f"cannot write to --video {path} ({exc.strerror or exc}); "
-                         "choose a writable folder") from None
-    return folder
 
 
 def _load(path: str):
@@ -152,7 +135,7 @@ def play_command(args) -> list[tuple[float, int]]:
     elif args.render:
         require_extras("--render", RENDER_NEEDS)
     agent = _load(args.model)
-    folder = video_folder(args.video) if args.video is not None else None
+    folder = require_writable_folder(args.video, "--video") if args.video is not None else None
     render_mode = "rgb_array" if folder is not None else ("human" if args.render else None)
     env = _make_env(args, render_mode)
     try:

@@ -140,6 +140,10 @@ BASE_PACKAGES = ("numpy", "numba", "gymnasium", "pandas", "tqdm")
 SB3_PACKAGES = ("torch", "stable-baselines3")
 
 
+class ModelNotSaved(OSError):
+    """A run's trained agent (``--save-model``) could not be written (a full disk, a folder in its place)."""
+
+
 class ConfigMismatch(ValueError):
     """The output folder holds results of a different configuration."""
 
@@ -528,8 +532,13 @@ class ResultsStore:
             self._maybe_write_trajectory(result)
         if result.model is not None:  # before the run row: a finished run has its model
             path = self.model_path(job.algo, job.run)
-            path.parent.mkdir(exist_ok=True)
-            write_bytes_atomic(path, result.model)
+            try:
+                path.parent.mkdir(exist_ok=True)
+                write_bytes_atomic(path, result.model)
+            except OSError as exc:
+                raise ModelNotSaved(f"cannot save the trained agent {path} ({exc.strerror or exc}); "
+                                    "the runs before it are saved: rerun the same command to "
+                                    "resume") from None
         row = {"algo": job.algo, "run": job.run, "seed": job.seed, **result.row}
         run_row = [_format_value(row[c]) for c in self.spec.run_columns]
         self.runs_log.append([run_row])
