@@ -46,7 +46,7 @@ def test_reader_refuses_fifos_devices_directories_and_big_files(tmp_path):
         read_bytes(tmp_path, 100)
     big = tmp_path / "big"
     big.write_bytes(b"x" * 101)
-    with pytest.raises(FileRefused, match="more than the cap of 100"):
+    with pytest.raises(FileRefused, match="larger than the cap of 100"):
         read_bytes(big, 100)
     assert read_bytes(big, 101) == b"x" * 101
 

@@ -46,7 +46,7 @@ def _refusal(path: Path, st: os.stat_result, cap: int, what: str) -> FileRefused
         return FileRefused(f"{what} {str(path)!r} is {_kind(st.st_mode)}; kac-bench reads regular "
                            f"files only")
     if st.st_size > cap:
-        return FileRefused(f"{what} {str(path)!r} has {st.st_size} bytes, more than the cap of "
+        return FileRefused(f"{what} {str(path)!r} has {st.st_size} bytes, larger than the cap of "
                            f"{cap} bytes")
     return None
 

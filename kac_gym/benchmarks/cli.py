@@ -419,14 +419,20 @@ def console_main() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``kac-bench`` with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    from kac_gym.benchmarks.interrupts import interrupted, recording_sigint
+
     argv = sys.argv[1:] if argv is None else list(argv)
     command = next((a for a in argv if not a.startswith("-")), None)
-    parser = build_parser(command)
-    args = parser.parse_args(argv)
-    if getattr(args, "workers", 0) is None:
-        args.workers = _default_workers()
+    try:
+        with recording_sigint():  # a Ctrl-C while the command's modules are imported: 130, no traceback
+            parser = build_parser(command)
+            args = parser.parse_args(argv)
+            if getattr(args, "workers", 0) is None:
+                args.workers = _default_workers()
+    except KeyboardInterrupt:
+        print("kac-bench: interrupted before it started; nothing was written", file=sys.stderr)
+        return 130
     _setup_logging()
-    from kac_gym.benchmarks.interrupts import interrupted, recording_sigint
 
     try:
         with recording_sigint(), contextlib.ExitStack() as args.cleanup:  # holds the --out lock until the end
