@@ -42,8 +42,6 @@ def test_consistent_rows_pass():
      CARTPOLE_LIMITS, "over max_trials=30"),
     ({"trials": "3", "successes": "3", "env_steps": "250"},
      _trials(100, 50, 100, success=[False, True, False]), ACROBOT_LIMITS, "successes=3"),
-    ({"trials": "3", "successes": "0", "env_steps": "250"},
-     _trials(100, 50, 100, success=[False, False, False]), ACROBOT_LIMITS, "before max_steps"),
     ({"success": "True", "trials": "2", "env_steps": "210", "success_trial": "2"},
      _trials(10, 200, success=[False, False]), SB3_LIMITS, "0 of its trial rows succeed"),
     ({"success": "True", "trials": "2", "env_steps": "1210", "success_trial": "1"},
@@ -91,3 +89,45 @@ def test_a_cell_over_the_csv_field_limit_is_a_usage_error(tmp_path, capsys):
         f.write(f'kac,0,99,"{"9" * 200_000}"\n')
     err = usage_error(capsys, *TINY_CARTPOLE, "--algos", "kac", "--workers", 1, "--out", tmp_path)
     assert "cartpole_trials.csv, line" in err and "field larger than field limit" in err
+
+
+def _committed_limits(folder, prefix):
+    """The limits a committed folder's runs were made with (a sweep cell's cell.json, or config.json)."""
+    import json
+
+    if (folder / "cell.json").exists():
+        return json.loads((folder / "cell.json").read_text())
+    protocol = json.loads((folder / "config.json").read_text())["commands"][prefix]["protocol"]
+    keys = {"cartpole": ("max_trials", "success_steps"), "acrobot": ("trials", "max_steps")}.get(
+        prefix, ("env", "budget", "episode_steps"))
+    return {k: protocol[k] for k in keys}
+
+
+def test_every_committed_folder_meets_the_cross_checks():
+    """No false refusal: the checks are necessary conditions of what kac-bench writes."""
+    import csv
+    from pathlib import Path
+
+    from kac_gym.benchmarks.csv_agreement import PREFIXES, check_agreement
+    from kac_gym.benchmarks.protocols import acrobot, cartpole, sb3
+
+    root = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+    checked, sweeps = 0, set()
+    for runs in sorted(root.rglob("*_runs.csv")):
+        prefix = runs.name.removesuffix("_runs.csv")
+        sweep = runs.parents[2] if runs.parent.parent.name == "cells" else None
+        if prefix not in PREFIXES or sweep in sweeps:  # every table folder, one cell per sweep
+            continue
+        if sweep is not None:
+            sweeps.add(sweep)
+        spec = {"cartpole": cartpole.CARTPOLE_OUTPUT, "acrobot": acrobot.ACROBOT_OUTPUT}.get(
+            prefix) or sb3.sb3_output(prefix.removeprefix("sb3_"))
+        trials_path = runs.parent / f"{prefix}_trials.csv"
+        if not trials_path.exists():  # some committed sweep cells keep their run rows only
+            continue
+        rows = list(csv.reader(runs.open()))
+        trials = list(csv.reader(trials_path.open()))
+        check_agreement(runs, rows[0], rows[1:], trials[0], trials[1:], spec.trial_key,
+                        _committed_limits(runs.parent, prefix))
+        checked += 1
+    assert checked >= 15

@@ -17,11 +17,15 @@ which hold the caps the runs were made with):
   that did not succeed used all of them; a run that succeeded ended with a
   trial of exactly ``success_steps`` steps;
 - acrobot (``trials``): a run has exactly ``trials`` trials; ``successes`` is
-  the number of its successful trial rows; an unsuccessful trial lasted the
-  whole ``max_steps`` (the acrobot can not fail early);
+  the number of its successful trial rows (an unsuccessful trial may end
+  before ``max_steps``: a state that is no longer finite ends it);
 - the ``success`` column of a run with per-trial ``success`` cells says
   whether one of them succeeded, and ``success_trial`` (where stored) names
-  the first one, empty if none did.
+  the first one, empty if none did; on the cart-pole a successful trial
+  lasted exactly the step cap.
+
+These are necessary conditions only: every folder kac-bench writes meets
+them (the committed results are checked by a test).
 
 :func:`check_agreement` raises
 :class:`~kac_gym.benchmarks.csv_columns.CsvRowsInvalid` naming the file, the
@@ -97,12 +101,6 @@ def run_problems(run: dict[str, str], trials: list[dict[str, str]], limits: dict
                  if t.get("success") == "True" and cap is not None and int(t["steps"]) != cap]
         if short:
             problems.append(f"trial {short[0]} succeeds in fewer than {cap} steps")
-    if "trials" in limits and cap is not None:  # acrobot: only the goal ends a trial early
-        early = [i for i, t in enumerate(trials, start=1)
-                 if t.get("success") == "False" and int(t["steps"]) != cap]
-        if early:
-            problems.append(f"trial {early[0]} failed after {trials[early[0] - 1]['steps']} "
-                            f"steps, before max_steps={cap}")
     return problems
 
 
