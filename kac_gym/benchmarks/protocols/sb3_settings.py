@@ -40,8 +40,8 @@ _ON_POLICY = ("learning_rate", "n_steps", "gamma", "gae_lambda", "ent_coef", "vf
               "stats_window_size", "policy_kwargs")
 #: the SB3 arguments a file may set, per algorithm (SB3 2.x ``__init__`` signatures)
 ACCEPTED = {
-    "sac": (*_OFF_POLICY, "stats_window_size", "ent_coef", "target_update_interval", "target_entropy", "use_sde",
-            "sde_sample_freq", "use_sde_at_warmup"),
+    "sac": (*_OFF_POLICY, "stats_window_size", "ent_coef", "target_update_interval",
+            "target_entropy", "use_sde", "sde_sample_freq", "use_sde_at_warmup"),
     "td3": (*_OFF_POLICY, "stats_window_size", "policy_delay", "target_policy_noise", "target_noise_clip"),
     "ddpg": _OFF_POLICY,
     "ppo": (*_ON_POLICY, "batch_size", "n_epochs", "clip_range", "clip_range_vf", "target_kl"),
