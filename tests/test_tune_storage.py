@@ -137,3 +137,11 @@ def test_failed_attribute_matches_the_command():
     from kac_gym.benchmarks.tune import run, storage
 
     assert storage.FAILED_ATTR == run.FAILED_ATTR
+
+
+def test_recorded_trials_counts_rows_not_lines(tmp_path):
+    from kac_gym.benchmarks.tune.storage import recorded_trials
+
+    (tmp_path / "tune_trials.csv").write_text('trial,state,failed\n0,fail,"two\nlines"\n1,complete,\n')
+    assert recorded_trials(tmp_path) == 2
+    assert recorded_trials(tmp_path / "none") == 0

@@ -28,6 +28,8 @@ is wrong.
 from __future__ import annotations
 
 import contextlib
+import csv
+import io
 import json
 import math
 import os
@@ -89,7 +91,11 @@ def recorded_trials(out: Path) -> int:
         text = read_text(path, TRIALS_CSV_CAP, "the trial log")
     except (FileRefused, UnicodeDecodeError) as exc:
         raise StudyFileRefused(f"{path} can not be read ({exc}); choose another --out") from None
-    return max(0, len([line for line in text.splitlines() if line.strip()]) - 1)
+    try:  # rows, not lines: a failed trial's message may hold a line break
+        rows = [row for row in csv.reader(io.StringIO(text)) if row]
+    except csv.Error as exc:
+        raise StudyFileRefused(f"{path} is not a CSV ({exc}); choose another --out") from None
+    return max(0, len(rows) - 1)
 
 
 def check_study_file(path: Path, study_name: str, recorded: int) -> None:
