@@ -103,10 +103,12 @@ def _assert_no_warning(make):
 
 
 def test_wrapper_that_changes_the_space_re_ranges_with_a_warning():
-    # NormalizeObservation: unbounded wrapped space -> the warm-up
+    # an unbounded wrapped space -> the warm-up
+    unbounded = gym.spaces.Box(-np.inf, np.inf, (4,), np.float32)
     with pytest.warns(UserWarning, match=r"^KACCartPole-v0: a wrapper changes the observation space .*"
                                          r"warm-up \(obs_range='warmup'\); pass obs_low / obs_high"):
-        agent = KACAgent(gym.wrappers.NormalizeObservation(gym.make("KACCartPole-v0")), seed=0)
+        agent = KACAgent(gym.wrappers.TransformObservation(gym.make("KACCartPole-v0"), lambda o: o, unbounded),
+                         seed=0)
     assert agent.hyperparameters["obs_low"] != list(CARTPOLE_PRESET["obs_low"])
     # a rescaling TransformObservation stating its (bounded) space -> that space's bounds
     base = gym.make("KACAcrobot-v0")
@@ -114,6 +116,7 @@ def test_wrapper_that_changes_the_space_re_ranges_with_a_warning():
     with pytest.warns(UserWarning, match="the wrapped space's bounds") as record:
         agent = KACAgent(gym.wrappers.TransformObservation(base, lambda o: 2 * o, space), seed=0)
     assert len(record) == 1 and "\n" not in str(record[0].message)
+    assert record[0].filename == __file__  # the user's line, not kac_gym's (it named sb3_signature.py)
     np.testing.assert_allclose(agent.hyperparameters["obs_low"], space.low)
     np.testing.assert_allclose(agent.hyperparameters["obs_high"], space.high)
 
@@ -131,3 +134,46 @@ def test_no_warning_when_the_space_is_kept_or_ranges_are_given():
     agent = _assert_no_warning(lambda: ACAgent(gym.wrappers.TransformObservation(
         gym.make("Pendulum-v1"), lambda o: 2 * o, space)))
     assert agent.hyperparameters["obs_high"] == [2.0, 2.0, 16.0]
+
+
+def test_an_updating_normalize_observation_is_refused_naming_the_fixes():
+    """Under gymnasium's NormalizeObservation the agents did not learn (10.6-step cart-pole episodes
+    after 50k steps, issue 29): its statistics move every CMAC tile while the agent learns."""
+    for obs_range in (None, "warmup"):
+        with pytest.raises(ValueError) as exc:
+            KACAgent(gym.wrappers.NormalizeObservation(gym.make("KACCartPole-v0")), seed=0,
+                     obs_range=obs_range)
+        message = str(exc.value)
+        assert message.startswith("KACCartPole-v0: gymnasium's NormalizeObservation updates its statistics")
+        assert "drop the wrapper" in message and "env.update_running_mean = False" in message
+        assert "\n" not in message
+
+
+def test_learn_trials_refuses_a_wrapper_that_changes_the_space():
+    env = gym.wrappers.NormalizeObservation(gym.make("KACCartPole-v0"))
+    env.update_running_mean = False
+    agent = KACAgent(env, seed=0)
+    with pytest.raises(ValueError, match="a wrapper of this env changes the observation space"):
+        agent.learn_trials(max_trials=2)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo", ["kac", "fast-ahc"])
+def test_a_frozen_normalize_observation_learns_as_the_raw_env(algo):
+    """Statistics frozen after a warm-up: the raw ranges are mapped through them (the same tiles, in
+    normalised units), and the agent balances the pole as on the raw env."""
+    from kac_gym.agents import make_agent
+
+    env = gym.wrappers.NormalizeObservation(gym.make("KACCartPole-v0", max_episode_steps=12000))
+    warmup_ranges(env, seed=0)  # the statistics of 10000 random-policy steps
+    env.update_running_mean = False
+    stats = env.obs_rms.mean.copy(), np.sqrt(env.obs_rms.var + env.epsilon)
+    agent = _assert_no_warning(lambda: make_agent(algo, env, seed=0))
+    np.testing.assert_allclose(agent.hyperparameters["obs_low"],
+                               (np.array(CARTPOLE_PRESET["obs_low"]) - stats[0]) / stats[1])
+    raw = make_agent(algo, gym.make("KACCartPole-v0", max_episode_steps=12000), seed=0)
+    for a in (agent, raw):
+        a.learn(50_000)
+    lengths = [e["l"] for e in agent.ep_info_buffer]
+    assert np.mean(lengths[-5:]) > 1000, lengths[-10:]  # the raw env's agent: the same
+    assert lengths == [e["l"] for e in raw.ep_info_buffer]

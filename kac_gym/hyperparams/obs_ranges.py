@@ -20,6 +20,19 @@
 A wrapper that changes observations but not the space it reports (e.g.
 ``TransformObservation(env, f, None)``) can not be detected.
 
+**Gymnasium's** ``NormalizeObservation`` (:func:`normalized_ranges`) maps
+each input through running statistics that change at every step, so every
+CMAC tile would move while the agent learns (cart-pole: 10-step episodes
+after 50k steps, 6870 without the wrapper). With its statistics updating
+and no ``obs_low`` / ``obs_high`` given, the agent refuses it with a
+``ValueError`` naming the fixes. With its statistics frozen
+(``env.update_running_mean = False``, for instance after a warm-up), the
+map is fixed: the raw env's ranges (the preset's or entry's, else the raw
+space's finite bounds) are mapped through it, and the agent learns as on
+the raw env (the same tiles, in normalised units).
+
+Warnings name the line of the caller outside kac_gym (:func:`user_stacklevel`).
+
 **The warm-up** (:func:`warmup_ranges`): ``steps`` env steps (default
 :data:`WARMUP_STEPS`) of a uniform random policy over the action box; the
 first reset is seeded and every action drawn from one Generator (from
@@ -106,7 +119,59 @@ def _observation(obs) -> np.ndarray:
     return o
 
 
-def _differs(space, base) -> bool:
+def user_stacklevel() -> int:
+    """``warnings.warn``'s ``stacklevel`` (for its caller) of the first frame outside kac_gym: the user's line."""
+    import os
+    import sys
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # the kac_gym package
+    frame, level = sys._getframe(1), 1
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(root + os.sep):
+        frame, level = frame.f_back, level + 1
+    return level
+
+
+#: why an updating NormalizeObservation is refused, and the fixes
+LIVE_NORMALIZATION = (
+    "{name}: gymnasium's NormalizeObservation updates its statistics at every step, so every CMAC "
+    "tile of {agent} would move while it learns (it does not learn under it); drop the wrapper (the "
+    "CMAC ranges obs_low / obs_high already scale each input), or freeze its statistics "
+    "(env.update_running_mean = False, e.g. after a warm-up) and {agent} maps its ranges through them, "
+    "or pass obs_low / obs_high in normalised units yourself")
+
+
+def _normalize_wrapper(env):
+    """The ``gymnasium.wrappers.NormalizeObservation`` in ``env``'s wrapper chain, or None."""
+    import gymnasium as gym
+
+    while isinstance(env, gym.Wrapper):
+        if isinstance(env, gym.wrappers.NormalizeObservation):
+            return env
+        env = env.env
+    return None
+
+
+def normalized_ranges(norm, space, raw_low, raw_high) -> dict | None:
+    """The raw ranges mapped through a frozen ``NormalizeObservation`` ``norm``, or None if they can not be.
+
+    ``(x - mean) / sqrt(var + epsilon)`` per input: the wrapper's own map, so
+    a CMAC over the mapped ranges has the tiles of the raw ranges. None when
+    ``norm`` is not directly over the raw env (another wrapper changes the
+    space in between or outside it) or a raw range is not finite.
+    """
+    base = norm.unwrapped.observation_space
+    raw_low, raw_high = np.asarray(raw_low, np.float64), np.asarray(raw_high, np.float64)
+    if (space_changed(norm.env.observation_space, base) or space_changed(space, norm.observation_space)
+            or raw_low.shape != base.shape or not np.all(np.isfinite(raw_low) & np.isfinite(raw_high))):
+        return None
+    rms = norm.obs_rms
+    scale = np.sqrt(np.asarray(rms.var, np.float64) + norm.epsilon)
+    mean = np.asarray(rms.mean, np.float64)
+    return {"obs_low": [float(x) for x in (raw_low - mean) / scale],
+            "obs_high": [float(x) for x in (raw_high - mean) / scale]}
+
+
+def space_changed(space, base) -> bool:
     """Whether two Box spaces differ in shape or bounds (dtype alone does not count)."""
     if space.shape != base.shape:
         return True
@@ -131,19 +196,30 @@ def observation_ranges(env, preset: dict, given: dict, obs_range, seed, agent_na
     if (not isinstance(space, gym.spaces.Box) or len(space.shape) != 1
             or not isinstance(act, gym.spaces.Box) or len(act.shape) != 1):
         return {}  # spaces the agent does not take: it refuses them with its own message
+    name = env_id_of(env) or type(getattr(env, "unwrapped", env)).__name__
+    norm = _normalize_wrapper(env)
+    if norm is not None and getattr(norm, "update_running_mean", True):
+        raise ValueError(LIVE_NORMALIZATION.format(name=name, agent=agent_name))
     if obs_range == "warmup":
         return dict(zip(("obs_low", "obs_high"), warmup_ranges(env, seed=seed)))
-    name = env_id_of(env) or type(getattr(env, "unwrapped", env)).__name__
+    if norm is not None:  # frozen statistics: the raw env's ranges through them
+        raw_space = norm.unwrapped.observation_space
+        raw = (preset["obs_low"], preset["obs_high"]) if preset.get("obs_low") is not None \
+            else _finite_bounds(raw_space)
+        mapped = normalized_ranges(norm, space, *raw)
+        if mapped is not None:
+            return mapped
     if preset.get("obs_low") is not None or preset.get("obs_high") is not None:
         base = getattr(getattr(env, "unwrapped", env), "observation_space", None)
-        if isinstance(base, gym.spaces.Box) and base is not space and _differs(space, base):
+        if isinstance(base, gym.spaces.Box) and base is not space and space_changed(space, base):
             low, high = _finite_bounds(space)
             bounded = bool(np.all(np.isfinite(low)) and np.all(np.isfinite(high)))
             how = ("the wrapped space's bounds" if bounded else
                    f"ranges from a {WARMUP_STEPS}-step random-policy warm-up (obs_range='warmup')")
             warnings.warn(f"{name}: a wrapper changes the observation space (shape {space.shape}, bounds "
                           f"differ from the env's), so the preset's CMAC ranges do not fit; {agent_name} "
-                          f"uses {how}; pass obs_low / obs_high to choose them", UserWarning, stacklevel=4)
+                          f"uses {how}; pass obs_low / obs_high to choose them", UserWarning,
+                          stacklevel=user_stacklevel())
             if bounded:
                 return {"obs_low": [float(x) for x in low], "obs_high": [float(x) for x in high]}
             return dict(zip(("obs_low", "obs_high"), warmup_ranges(env, seed=seed)))

@@ -64,9 +64,15 @@ def trial_protocol(base, caller: str) -> tuple[int, bool, int]:
 def run_learn_trials(agent, max_trials, max_steps, stop_on_success, record_trajectory, total_timesteps,
                      reset_options) -> TrialsResult:
     """:meth:`BaseAgent.learn_trials <kac_gym.agents.api.base_agent.BaseAgent.learn_trials>` of ``agent``."""
+    from kac_gym.hyperparams.obs_ranges import space_changed
+
     env = agent._require_env()
     base = env.unwrapped
     env_kind, success_on_goal, default_steps = trial_protocol(base, "learn_trials")
+    if space_changed(env.observation_space, base.observation_space):
+        raise ValueError("learn_trials steps the env's dynamics kernel, past its wrappers, and a wrapper of "
+                         "this env changes the observation space (e.g. NormalizeObservation), so the agent's "
+                         "CMAC ranges are not in the kernel's units: use learn(total_timesteps)")
     if agent.action_dim != 1:
         raise ValueError(f"learn_trials runs the paper's envs with their one-dimensional action; this agent has "
                          f"{agent.action_dim} action dimensions (its env's wrappers change the action space): "
