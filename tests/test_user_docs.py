@@ -59,3 +59,33 @@ def test_doctests_of_the_moved_examples_run_in_ci():
     assert {"README.md", "docs"} <= set(options["testpaths"])
     assert "--doctest-glob=docs/*.md" in options["addopts"]
     assert ">>> " in (ROOT / "docs" / "usage.md").read_text()
+
+
+def test_every_package_path_named_in_the_docs_exists():
+    """docs/ named kac_gym/agents/generic_preset.py and observation_checks.py after they moved to
+    agents/api/ (issue 29): every kac_gym/... .py / .toml path in README.md and docs/ exists."""
+    pattern = re.compile(r"kac_gym/[\w/.]+?\.(?:py|toml)\b")
+    missing = [f"{path.name}: {name}" for path in USER_DOCS for name in pattern.findall(path.read_text())
+               if not (ROOT / name).exists()]
+    assert missing == []
+
+
+def test_every_doc_is_linked_from_the_readme_or_another_doc():
+    """docs/robustness.md and docs/hyperparams.md were linked from nowhere (issue 29)."""
+    links = {}
+    for path in USER_DOCS:
+        for target in re.findall(r"\]\(([^)#:]+\.md)(?:#[^)]*)?\)", path.read_text()):
+            links.setdefault((path.parent / target).resolve(), set()).add(path.name)
+    unlinked = [p.name for p in USER_DOCS[1:] if not links.get(p.resolve(), set()) - {p.name}]
+    assert unlinked == []
+
+
+def test_benchmarks_md_lists_every_command():
+    """docs/benchmarks.md's command list left out `tune` (issue 29)."""
+    import argparse
+
+    from kac_gym.benchmarks.cli import build_parser
+
+    block = (ROOT / "docs" / "benchmarks.md").read_text().split("```", 2)[1]
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    assert [c for c in sub.choices if f"kac-bench {c} " not in block and f"kac-bench {c}\n" not in block] == []
