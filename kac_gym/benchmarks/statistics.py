@@ -1,16 +1,29 @@
 """Summary statistics of benchmark results, with 95% confidence intervals.
 
-- :func:`bootstrap_mean_ci`: percentile bootstrap of the mean (NumPy, a
-  fixed seed, so every rerun gives the same CI): the trials-to-success CIs
-  of Table II, the return CIs of ``kac-bench gym``;
+- :func:`bootstrap_mean_ci`: percentile bootstrap of the mean
+  (``scipy.stats.bootstrap``'s resamples, a fixed seed, so every rerun gives
+  the same CI): the trials-to-success CIs of Table II, the return CIs of
+  ``kac-bench gym``;
 - :func:`cluster_bootstrap_mean_ci`: the same, resampling whole seeds (the
-  trials of one acrobot seed are one agent's learning curve);
+  trials of one acrobot seed are one agent's learning curve; scipy's paired
+  bootstrap of the per-seed sums and counts);
 - :func:`wilson_interval`: a success rate's Wilson score interval;
 - :func:`iqm` / :func:`iqm_ci`: the interquartile mean and its percentile
   bootstrap CI from ``scipy.stats.bootstrap``, as rliable (Agarwal et al.,
   NeurIPS 2021) recommends for the SB3 comparison;
 - :func:`number_text` / :func:`paper_cells`: how the printed tables show
   numbers and the paper's values beside ours.
+
+Both bootstraps take scipy's bootstrap distribution and its percentiles with
+``numpy.quantile``: the committed CIs were computed so, and scipy's own
+percentile step differs from ``numpy.quantile`` in the last bits
+(``tests/test_statistics_committed.py`` checks the plain one against the
+committed summaries and the cluster one against the hand-written code it
+replaced, bit for bit). :func:`wilson_interval` stays a formula:
+``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")`` agrees to
+1e-12 but not bit for bit (half of all k <= n <= 200 differ in the last
+bits, which would rewrite the committed summaries), and it takes no ``z``
+(the sweeps' ``SWEEP_Z``).
 
 Parent process only (pandas and scipy are imported here, never by workers).
 """
@@ -24,17 +37,32 @@ BOOTSTRAP_SAMPLES = 10_000
 LEVEL = 0.95
 
 
+def _percentile_ci(distribution, level: float) -> tuple[float, float]:
+    """The percentile interval of a bootstrap distribution (``numpy.quantile``, linear)."""
+    tail = (1.0 - level) / 2.0
+    low, high = np.quantile(distribution, [tail, 1.0 - tail])
+    return (float(low), float(high))
+
+
+def _bootstrap_distribution(data: tuple, statistic, samples: int, seed: int, paired: bool = False):
+    """``scipy.stats.bootstrap``'s distribution of ``statistic`` (vectorized) over ``samples`` resamples."""
+    return stats.bootstrap(data, statistic, n_resamples=samples, method="percentile", paired=paired,
+                           vectorized=True, rng=np.random.default_rng(seed)).bootstrap_distribution
+
+
 def bootstrap_mean_ci(values, level: float = LEVEL, samples: int = BOOTSTRAP_SAMPLES,
                       seed: int = BOOTSTRAP_SEED) -> tuple[float, float]:
-    """Percentile bootstrap CI of the mean of ``values`` (NaN, NaN if empty)."""
+    """Percentile bootstrap CI of the mean of ``values`` (NaN, NaN if empty; the value if one)."""
     x = np.asarray(values, dtype=np.float64)
     if x.size == 0:
         return (np.nan, np.nan)
-    rng = np.random.default_rng(seed)
-    means = x[rng.integers(0, x.size, size=(samples, x.size))].mean(axis=1)
-    tail = (1.0 - level) / 2.0
-    low, high = np.quantile(means, [tail, 1.0 - tail])
-    return (float(low), float(high))
+    if x.size == 1:  # every resample is the value (scipy needs two)
+        return (float(x[0]), float(x[0]))
+    return _percentile_ci(_bootstrap_distribution((x,), np.mean, samples, seed), level)
+
+
+def _pooled_mean(sums, counts, axis=-1):
+    return sums.sum(axis=axis) / counts.sum(axis=axis)
 
 
 def cluster_bootstrap_mean_ci(values, groups, level: float = LEVEL, samples: int = BOOTSTRAP_SAMPLES,
@@ -43,8 +71,9 @@ def cluster_bootstrap_mean_ci(values, groups, level: float = LEVEL, samples: int
 
     For the acrobot's steps per successful trial: the trials of one seed
     (one learning agent) are not independent, so the seeds are resampled
-    with replacement (a cluster bootstrap) and each resample's statistic is
-    sum(steps) / count over the trials of its seeds. Cost O(samples x groups).
+    with replacement (a cluster bootstrap: scipy's paired bootstrap of each
+    seed's sum and count) and each resample's statistic is sum(steps) /
+    count over the trials of its seeds. Cost O(samples x groups).
     """
     x = np.asarray(values, dtype=np.float64)
     if x.size == 0:
@@ -52,12 +81,10 @@ def cluster_bootstrap_mean_ci(values, groups, level: float = LEVEL, samples: int
     _, group_index = np.unique(np.asarray(groups), return_inverse=True)
     sums = np.bincount(group_index, weights=x)
     counts = np.bincount(group_index).astype(np.float64)
-    rng = np.random.default_rng(seed)
-    pick = rng.integers(0, sums.size, size=(samples, sums.size))
-    means = sums[pick].sum(axis=1) / counts[pick].sum(axis=1)
-    tail = (1.0 - level) / 2.0
-    low, high = np.quantile(means, [tail, 1.0 - tail])
-    return (float(low), float(high))
+    if sums.size == 1:  # one group: every resample is its mean
+        return (float(sums[0] / counts[0]),) * 2
+    return _percentile_ci(_bootstrap_distribution((sums, counts), _pooled_mean, samples, seed, paired=True),
+                          level)
 
 
 def wilson_interval(successes: int, n: int, level: float = LEVEL,
