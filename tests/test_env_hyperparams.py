@@ -106,6 +106,21 @@ def test_format_entry_round_trips():
     assert tomllib.loads(text) == {"Pendulum-v1": entry}
 
 
+def test_format_entry_writes_the_committed_best_toml_files_byte_for_byte():
+    """Why the writer is not tomli-w (files.py): it keeps the committed layout (quoted env ids, one-line
+    arrays, the comment), so a tune rerun leaves the committed best.toml files as they are."""
+    from pathlib import Path
+
+    found = sorted((Path(__file__).resolve().parents[1] / "benchmarks" / "results").glob("tune_*/best.toml"))
+    if not found:
+        pytest.skip("no committed tune folders in this checkout")
+    for path in found:
+        text = path.read_text(encoding="utf-8")
+        (env_id, entry), = tomllib.loads(text).items()
+        comment = "\n".join(line[2:] for line in text.splitlines() if line.startswith("# "))
+        assert format_entry(env_id, entry, comment=comment) == text, path
+
+
 def test_file_paths_are_package_data():
     for name in AGENT_FILES.values():
         assert file_path(name).is_file()

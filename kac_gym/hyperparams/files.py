@@ -17,6 +17,14 @@ A value is a bool, a number, a string or a list of numbers (``obs_low``,
 (:mod:`kac_gym.hyperparams.lookup` checks the keys); a file that is not
 valid TOML, or an entry without ``status`` / ``source``, raises
 :class:`HyperparamFileError` naming the file and the entry.
+
+:func:`format_entry` writes TOML by hand (four value types, checked by a
+``tomllib`` round trip) rather than with ``tomli-w``: it keeps the layout of
+the committed files, which tomli-w does not write (quoted env ids, arrays
+on one line like ``obs_low = [-0.4491, -0.4905]``, the comment lines above
+the table), so the entry it prints pastes into ``kac.toml`` as the file
+reads and a rerun of a committed ``kac-bench tune`` folder leaves its
+``best.toml`` byte for byte (``tests/test_env_hyperparams.py``).
 """
 
 from __future__ import annotations
