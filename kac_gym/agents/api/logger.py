@@ -8,6 +8,10 @@ which is this logger unless ``set_logger`` replaced it or ``tensorboard_log``
 is set: then :func:`configure_sb3_logger` makes SB3's logger (formats stdout
 and tensorboard, SB3's ``<tensorboard_log>/<tb_log_name>_<n>`` run folders),
 which needs the ``sb3`` and ``tensorboard`` extras.
+
+:class:`Logger` is not SB3's own ``Logger`` because importing
+``stable_baselines3`` imports torch, and ``import kac_gym`` (the agents, the
+envs) never imports torch: SB3 is an optional extra.
 """
 
 from __future__ import annotations
