@@ -16,8 +16,8 @@ atomically:
 - ``config.json``: the entry ``aggregate`` (folders, seed, resamples,
   versions, git commit), as every command writes it; a rerun whose files
   all keep their bytes records no invocation (it changes no file);
-- ``aggregate_iqm.png/.svg`` and ``aggregate_profile.png/.svg`` unless
-  ``--no-plots``.
+- ``aggregate_iqm.png/.svg`` and ``aggregate_profile.png/.svg`` (one panel
+  per algorithm, its band, the others in grey) unless ``--no-plots``.
 """
 
 from __future__ import annotations
@@ -99,7 +99,7 @@ def aggregate_command(args) -> agg.Aggregate:
         from kac_gym.benchmarks.plots import MatplotlibMissing
 
         try:
-            written += plot_aggregate(out, result)
+            written += plot_aggregate(out, result, args.at_steps)
         except MatplotlibMissing as exc:
             warnings.warn(f"{exc}; skipping plots", stacklevel=2)
     now = store.file_stamps(out)
@@ -127,7 +127,7 @@ def format_scores(result: agg.Aggregate, at_steps: int | None) -> str:
     return f"{wrap(title)}\n{fit_table(table)}"
 
 
-def plot_aggregate(out: Path, result: agg.Aggregate) -> list[Path]:
+def plot_aggregate(out: Path, result: agg.Aggregate, at_steps: int | None = None) -> list[Path]:
     """``aggregate_iqm`` (IQM and CI per algorithm) and ``aggregate_profile`` (profiles, bands)."""
     from kac_gym.benchmarks.plots import pyplot, save
 
@@ -144,16 +144,49 @@ def plot_aggregate(out: Path, result: agg.Aggregate) -> list[Path]:
     ax.grid(True, axis="x", alpha=0.3)
     files = save(fig, out, "aggregate_iqm")
 
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for algo, group in result.profile.groupby("algo", sort=False):
-        # a step function of tau, evaluated on the grid: held until the next grid point
-        line, = ax.plot(group["tau"], group["fraction"], label=algo, drawstyle="steps-post")
-        ax.fill_between(group["tau"], group["ci_low"], group["ci_high"], color=line.get_color(),
-                        alpha=0.2, step="post")
-    ax.set_xlabel("normalised score tau")
-    ax.set_ylabel("fraction of runs with score > tau")
-    ax.set_ylim(-0.02, 1.02)
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    files += save(fig, out, "aggregate_profile")
+    files += save(_profile_figure(plt, result, at_steps), out, "aggregate_profile")
     return files
+
+
+def _profile_figure(plt, result: agg.Aggregate, at_steps: int | None = None):
+    """One panel per algorithm: its profile and 95% band, every other algorithm's profile in grey.
+
+    On one axis the bands of seven algorithms merge into one area; here each
+    band is readable and the grey lines still compare it with the others.
+    """
+    import math
+    import textwrap
+
+    profiles = list(result.profile.groupby("algo", sort=False))
+    runs = dict(zip(result.scores["algo"], result.scores["runs"]))
+    ncols = min(4, len(profiles))
+    nrows = math.ceil(len(profiles) / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(2.9 * ncols + 0.6, 2.5 * nrows + 1.0),
+                             sharex=True, sharey=True, squeeze=False)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, (ax, (algo, group)) in enumerate(zip(axes.flat, profiles)):
+        for other, g in profiles:
+            if other != algo:
+                ax.plot(g["tau"], g["fraction"], color="0.75", lw=0.8, drawstyle="steps-post")
+        color = colors[i % len(colors)]
+        ax.fill_between(group["tau"], group["ci_low"], group["ci_high"], color=color, alpha=0.3,
+                        step="post", lw=0)
+        ax.plot(group["tau"], group["fraction"], color=color, lw=1.8, drawstyle="steps-post")
+        ax.set_title(f"{algo} ({runs.get(algo, '?')} runs)", fontsize="medium")
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(True, alpha=0.3)
+    for k, ax in enumerate(axes.flat):
+        if k >= len(profiles):
+            ax.set_visible(False)
+        elif k + ncols >= len(profiles):  # no panel below: its own tau axis
+            ax.xaxis.set_tick_params(labelbottom=True)
+            ax.set_xlabel("normalised score tau")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("fraction of runs > tau")
+    tasks = list(dict.fromkeys(result.tasks["env"]))
+    where = f" at env step {at_steps}" if at_steps is not None else ""
+    heading = (f"Performance profiles over {len(tasks)} tasks{where}: fraction of runs scoring above tau, "
+               f"95% stratified bootstrap band; grey: the other algorithms. Tasks: {', '.join(tasks)}")
+    fig.suptitle(textwrap.fill(heading, 30 * ncols), fontsize="medium")
+    fig.tight_layout()
+    return fig

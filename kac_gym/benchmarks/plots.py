@@ -100,18 +100,33 @@ def plot_tables(out: Path, prefix: str) -> list[Path]:
 
 
 def box(plt, data: dict, ylabel: str, title: str, log: bool = False):
-    """A box plot of one sample per algorithm (empty samples shown as gaps)."""
+    """A box plot of one sample per algorithm (empty samples shown as gaps), every value as a point.
+
+    The box spans the quartiles, the line is the median, the triangle the
+    mean (a legend says so), the whiskers reach 1.5 IQR; outliers are not
+    drawn twice (the jittered points show every value). ``log``: a
+    logarithmic axis.
+    """
+    from matplotlib.lines import Line2D
+
     fig, ax = plt.subplots(figsize=(6, 4))
     labels = list(data)
     values = [np.asarray(v, dtype=float) if len(v) else np.array([np.nan]) for v in data.values()]
-    ax.boxplot(values, tick_labels=labels, showmeans=True)
+    parts = ax.boxplot(values, tick_labels=labels, showmeans=True, showfliers=False)
     for i, v in enumerate(values, start=1):
         ax.plot(np.full(len(v), i) + np.linspace(-0.08, 0.08, len(v)), v, ".", alpha=0.4)
     if log:
         ax.set_yscale("log")
-    ax.set_ylabel(ylabel)
+    median, mean = parts["medians"][0], parts["means"][0]
+    ax.legend(handles=[
+        Line2D([], [], color=median.get_color(), label="median"),
+        Line2D([], [], ls="", marker=mean.get_marker(), color=mean.get_markerfacecolor(), label="mean"),
+        Line2D([], [], ls="", marker=".", color="grey", alpha=0.6, label="one run / trial")],
+        loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=3, frameon=False, fontsize="small")
+    ax.set_ylabel(f"{ylabel} (log scale)" if log else ylabel)
     ax.set_title(title)
     ax.grid(True, axis="y", alpha=0.3)
+    fig.tight_layout()
     return fig
 
 
@@ -124,30 +139,37 @@ def _curve_matrix(trials: pd.DataFrame, key: str, carry: dict) -> pd.DataFrame:
     return matrix
 
 
-def _learning_curve(plt, curves: dict, ylabel: str, title: str, log_x: bool = False):
-    """Median and quartiles of steps per trial against the trial index (1-based).
+def _learning_curve(plt, curves: dict, ylabel: str, title: str, log_x: bool = False, unit: str = "runs"):
+    """Median and quartiles of steps per trial against the trial index (1-based), one panel per algorithm.
 
-    ``log_x``: a logarithmic trial axis (the cart-pole: most runs succeed in
-    the first ~200 of up to 2000 trials, and a linear axis squeezes them),
-    drawn at every trial up to 100 and at ~200 log-spaced trials beyond
-    (exact quantiles at those trials).
+    The panels share their axes (one band per panel: bands of several
+    algorithms on one axis merge into one area). ``log_x``: a logarithmic
+    trial axis (the cart-pole: most runs succeed in the first ~200 of up to
+    2000 trials, and a linear axis squeezes them), drawn at every trial up
+    to 100 and at ~200 log-spaced trials beyond (exact quantiles at those
+    trials).
     """
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for algo, matrix in curves.items():
+    n = max(1, len(curves))
+    fig, axes = plt.subplots(1, n, figsize=(3.2 * n + 0.8, 3.6), sharex=True, sharey=True, squeeze=False)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, (ax, (algo, matrix)) in enumerate(zip(axes[0], curves.items())):
         q = matrix.quantile([0.25, 0.5, 0.75], axis=1).T
         if log_x and len(q) > 300:  # every trial to 100, then ~200 log-spaced ones: a small SVG
             keep = np.concatenate([np.arange(1, 101), np.geomspace(1, q.index.max(), 200).round()])
             q = q.loc[q.index.isin(np.unique(keep))]
-        line, = ax.plot(q.index, q[0.5], label=f"{algo} (median)")
-        ax.fill_between(q.index, q[0.25], q[0.75], color=line.get_color(), alpha=0.2)
-    ax.set_yscale("log")
-    if log_x:
-        ax.set_xscale("log")
-    ax.set_xlabel("trial (log scale)" if log_x else "trial")
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    ax.grid(True, alpha=0.3)
-    ax.legend()
+        color = colors[i % len(colors)]
+        ax.fill_between(q.index, q[0.25], q[0.75], color=color, alpha=0.25, lw=0, label="quartiles")
+        ax.plot(q.index, q[0.5], color=color, label="median")
+        ax.set_title(f"{algo} ({matrix.shape[1]} {unit})")
+        ax.set_yscale("log")
+        if log_x:
+            ax.set_xscale("log")
+        ax.set_xlabel("trial (log scale)" if log_x else "trial")
+        ax.grid(True, alpha=0.3)
+    axes[0][0].set_ylabel(ylabel)
+    axes[0][0].legend(loc="upper left", fontsize="small")
+    fig.suptitle(title)
+    fig.tight_layout()
     return fig
 
 
@@ -157,7 +179,7 @@ def _trials_plots(plt, out: Path, prefix: str, runs: pd.DataFrame, trials) -> li
     algos = _algo_order(runs)
     ok = runs[runs["success"].astype(bool)]
     data = {a: ok.loc[ok["algo"] == a, "trials"].to_numpy() for a in algos}
-    fig = box(plt, data, "trials to success", f"{prefix}: trials to success (successful runs)")
+    fig = box(plt, data, "trials to success", f"{prefix}: trials to success (successful runs)", log=True)
     files += save(fig, out, f"{prefix}_trials_to_success")
     if trials is not None and not trials.empty:
         curves = {}
@@ -185,7 +207,7 @@ def _acrobot_plots(plt, out: Path, runs: pd.DataFrame, trials) -> list[Path]:
         files += save(fig, out, "acrobot_steps_per_success")
         curves = {a: _curve_matrix(trials[trials["algo"] == a], "seed", {}) for a in algos}
         fig = _learning_curve(plt, curves, "steps per trial",
-                              "acrobot: steps per trial (median, quartiles over seeds)")
+                              "acrobot: steps per trial (median, quartiles over seeds)", unit="seeds")
         files += save(fig, out, "acrobot_learning_curve")
     files += _trajectory_plot(plt, out, "acrobot", algos, [
         ("theta1", "theta1 (rad)", None), ("theta2", "theta2 (rad)", None)])
