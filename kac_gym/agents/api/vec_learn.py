@@ -16,7 +16,8 @@ One iteration of the loop steps all n envs once:
 
 The critic's other state (v, P / diag(P), the actor's TD-error scale) is
 shared by all envs. With one env this is ``learn()`` on that env, bit for
-bit. ``total_timesteps`` counts env steps over all envs, as in SB3 (an
+bit (tested), where the vector env passes the rewards on unchanged (SB3's
+VecEnvs store them as float32). ``total_timesteps`` counts env steps over all envs, as in SB3 (an
 iteration adds n, so the count may end up to n - 1 past the target);
 Gymnasium's NEXT_STEP reset steps make no transition and are not counted.
 Callbacks are called once per iteration with the n envs' ``new_obs``,
