@@ -4,8 +4,7 @@ Importing the package registers ``KACCartPole-v0`` and ``KACAcrobot-v0`` with
 Gymnasium. It never imports torch or stable-baselines3.
 """
 
-__version__ = "0.1.0"
-
+from kac_gym.version import __version__
 from kac_gym.agents import (
     ALGOS,
     CMAC,

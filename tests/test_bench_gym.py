@@ -84,7 +84,7 @@ def test_gym_records_the_env_entries_in_its_protocol(tmp_path):
     import gymnasium as gym
 
     from kac_gym.agents import KACAgent
-    from kac_gym.hyperparams.lookup import entry_for
+    from kac_gym.agents.api.preset_lookup import entry_for
 
     assert protocol["env_entry_kac"] == entry_for(gym.make("Pendulum-v1"), KACAgent)
     assert protocol["env_entry_kac"]["gamma"] == 0.95

@@ -10,7 +10,9 @@ import pytest
 import kac_gym  # noqa: F401
 from kac_gym.agents import ACAgent, FastAHCAgent, FrozenAgent, KACAgent, KACFixedPointAgent
 from kac_gym.agents.presets import preset_for
-from kac_gym.hyperparams import AGENT_FILES, HyperparamFileError, env_id_of, env_preset, format_entry, load_file
+from kac_gym.agents.api import preset_lookup
+from kac_gym.agents.api.preset_lookup import env_preset
+from kac_gym.hyperparams import AGENT_FILES, HyperparamFileError, env_id_of, format_entry, load_file
 from kac_gym.hyperparams import files, lookup
 from kac_gym.hyperparams.files import file_path
 
@@ -31,7 +33,7 @@ def test_committed_files_load_and_hold_only_known_keys():
     assert found, "the committed files hold entries"
     for cls, env_id, entry in found:
         assert entry["status"] in files.STATUSES and entry["source"]
-        assert set(entry) - set(files.META_KEYS) <= lookup.allowed_keys(cls), (cls, env_id)
+        assert set(entry) - set(files.META_KEYS) <= preset_lookup.allowed_keys(cls), (cls, env_id)
 
 
 def test_no_entry_for_the_papers_envs():
@@ -39,9 +41,9 @@ def test_no_entry_for_the_papers_envs():
     for env_id in ("KACCartPole-v0", "KACAcrobot-v0"):
         env = gym.make(env_id)
         for cls in (KACAgent, KACFixedPointAgent, FastAHCAgent, ACAgent, FrozenAgent):
-            assert lookup.entry_for(env, cls) is None
+            assert preset_lookup.entry_for(env, cls) is None
             preset = preset_for(env)
-            per_agent = lookup.per_agent_part(preset.pop("per_agent", {}), cls)
+            per_agent = preset_lookup.per_agent_part(preset.pop("per_agent", {}), cls)
             assert env_preset(env, cls) == {**preset, **per_agent}
 
 
@@ -50,7 +52,7 @@ def test_every_entry_builds_its_agent(cls, env_id):
     if env_id.endswith("-v5") and not HAS_MUJOCO:
         pytest.skip("needs the mujoco extra")
     agent = cls(env_id, seed=0)
-    entry = lookup.entry_for(gym.make(env_id), cls)
+    entry = preset_lookup.entry_for(gym.make(env_id), cls)
     for key, value in entry.items():
         assert agent.hyperparameters[key] == (value if isinstance(value, str) else pytest.approx(value)), key
 
@@ -81,6 +83,35 @@ def test_unknown_key_in_an_entry_is_refused(monkeypatch):
     with pytest.raises(HyperparamFileError, match=r"kac.toml.*unknown KACAgent argument.*critic_lr"):
         KACAgent("Pendulum-v1")
     ACAgent("Pendulum-v1")  # AC has critic_lr
+
+
+def test_per_agent_part_and_file_follow_the_mro():
+    """A subclass takes the first part / file of its MRO: KACFixedPointAgent KAC's per-agent part, FrozenAgent KAC's file."""
+    table = {"KACAgent": {"lam": 0.9}, "ACAgent": {"lam": 0.5}}
+    assert preset_lookup.per_agent_part(table, KACFixedPointAgent) == {"lam": 0.9}
+    assert preset_lookup.per_agent_part({**table, "KACFixedPointAgent": {"lam": 0.1}}, KACFixedPointAgent) == {"lam": 0.1}
+    assert preset_lookup.per_agent_part(table, FastAHCAgent) == {}
+    assert lookup.agent_file(preset_lookup.class_names(FrozenAgent)) == "kac.toml"
+    assert lookup.agent_file(preset_lookup.class_names(KACFixedPointAgent)) == "kac_fp.toml"
+    assert lookup.agent_file(("object",)) is None
+
+
+def test_allowed_keys_are_the_agents_hyperparameters():
+    keys = preset_lookup.allowed_keys(KACAgent)
+    assert {"alpha", "gamma", "obs_low", "n_tilings", "beta", "lam", "objective", "clip_aware"} <= keys
+    assert not keys & {"self", "env", "seed", "verbose", "tensorboard_log", "obs_range", "own", "kwargs"}
+    assert "critic_lr" in preset_lookup.allowed_keys(ACAgent) and "critic_lr" not in keys
+    assert preset_lookup.allowed_keys(FrozenAgent) == keys
+
+
+def test_hyperparams_lookup_takes_names_not_classes(monkeypatch):
+    """kac_gym.hyperparams knows no agent class: the entry is found by class names and checked against given keys."""
+    monkeypatch.setattr(lookup, "env_entry", lambda name, env_id: {"status": "tuned", "source": "t", "gamma": 0.9})
+    env = gym.make("Pendulum-v1")
+    assert lookup.checked_entry(env, ("MyAgent", "KACAgent"), {"gamma"}) == {"gamma": 0.9}
+    with pytest.raises(HyperparamFileError, match=r"unknown MyAgent argument.*gamma"):
+        lookup.checked_entry(env, ("MyAgent", "KACAgent"), {"alpha"})
+    assert lookup.checked_entry(env, ("MyAgent",), {"gamma"}) is None   # no file for these names
 
 
 @pytest.mark.parametrize("text,match", [

@@ -5,8 +5,10 @@
   package data, read with the standard library's ``tomllib``
   (:mod:`kac_gym.hyperparams.files`);
 - an agent looks up the entry of its env by the env's spec id, through
-  wrappers, on top of the paper preset or the generic preset, which stays the
-  fallback (:mod:`kac_gym.hyperparams.lookup`); keyword arguments override both;
+  wrappers (:mod:`kac_gym.hyperparams.lookup`, by the agent's class names and
+  accepted keys: this package imports no agent class), on top of the paper
+  preset or the generic preset, which stays the fallback
+  (:mod:`kac_gym.agents.api.preset_lookup`); keyword arguments override both;
 - observation (CMAC input) ranges: given, from the entry, from the space, or
   estimated by a seeded warm-up (``obs_range="warmup"``); a preset found
   through a wrapper that changes the observation space is re-ranged with a
@@ -17,8 +19,8 @@
 
 from kac_gym.hyperparams.files import (AGENT_FILES, ALGO_FILES, HyperparamFileError, env_entry,
                                        format_entry, load_file)
-from kac_gym.hyperparams.lookup import env_id_of, env_preset
+from kac_gym.hyperparams.lookup import env_id_of
 from kac_gym.hyperparams.obs_ranges import WARMUP_MARGIN, WARMUP_STEPS, observation_ranges, warmup_ranges
 
 __all__ = ["AGENT_FILES", "ALGO_FILES", "HyperparamFileError", "WARMUP_MARGIN", "WARMUP_STEPS", "env_entry",
-           "env_id_of", "env_preset", "format_entry", "load_file", "observation_ranges", "warmup_ranges"]
+           "env_id_of", "format_entry", "load_file", "observation_ranges", "warmup_ranges"]

@@ -1,24 +1,21 @@
-"""An agent's preset on an env: the paper / generic preset, then the env's entry of its hyperparameter file.
+"""The env's entry in an agent's hyperparameter file, found by names: no agent class is imported here.
 
-Precedence, lowest first: the preset of :func:`kac_gym.agents.presets.preset_for`
-(the paper's on ``KACCartPole-v0`` / ``KACAcrobot-v0``, the generic preset
-elsewhere, with its ``per_agent`` part for the agent's class), then the entry
-of the env's spec id in the agent's file (:mod:`kac_gym.hyperparams.files`),
-then (in the agent) the keyword arguments. The id is read through wrappers
-(a Gymnasium wrapper's ``spec`` is its env's); an env without a spec (built
-from its class) has no entry. The committed files hold no entry for the
-paper's two envs, so Tables II and III keep the paper presets bit for bit
-(a test checks it).
+The caller (:mod:`kac_gym.agents.api.preset_lookup`) passes the agent's class
+names, its MRO first to last, and the keyword arguments it accepts. The file
+is that of the first of the names in :data:`~kac_gym.hyperparams.files.AGENT_FILES`
+(so ``FrozenAgent`` reads ``kac.toml``); the entry is that of the env's spec
+id, read through wrappers (a Gymnasium wrapper's ``spec`` is its env's); an
+env without a spec (built from its class) has no entry. The committed files
+hold no entry for the paper's two envs, so Tables II and III keep the paper
+presets bit for bit (a test checks it).
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Collection, Sequence
 
 from kac_gym.hyperparams.files import AGENT_FILES, META_KEYS, HyperparamFileError, env_entry, file_path
-
-#: BaseAgent keyword arguments that are not hyperparameters (an entry may not set them)
-NOT_IN_ENTRIES = ("self", "env", "seed", "verbose", "tensorboard_log", "obs_range", "own")
 
 
 def env_id_of(env) -> str | None:
@@ -32,28 +29,19 @@ def env_id_of(env) -> str | None:
     return env_id if isinstance(env_id, str) else None
 
 
-def agent_file(agent_cls) -> str | None:
-    """The file of ``agent_cls``: that of the first class of its MRO in :data:`AGENT_FILES`."""
-    for cls in agent_cls.__mro__:
-        if cls.__name__ in AGENT_FILES:
-            return AGENT_FILES[cls.__name__]
-    return None
+def agent_file(class_names: Sequence[str]) -> str | None:
+    """The file of an agent whose MRO is ``class_names``: that of the first name in :data:`AGENT_FILES`."""
+    return next((AGENT_FILES[name] for name in class_names if name in AGENT_FILES), None)
 
 
-def allowed_keys(agent_cls) -> set[str]:
-    """The keyword arguments of ``agent_cls`` that an entry may set."""
-    import inspect
+def checked_entry(env, class_names: Sequence[str], allowed: Collection[str]) -> dict | None:
+    """The entry (meta keys removed) of ``env`` in the file of ``class_names``, or None.
 
-    from kac_gym.agents.api.base_agent import BaseAgent
-    from kac_gym.agents.api.generic_preset import ADAPTATION_DEFAULTS, DISCRETE_DEFAULTS
-
-    common = set(inspect.signature(BaseAgent.__init__).parameters) - set(NOT_IN_ENTRIES)
-    return common | set(agent_cls._own_hyperparameters) | set(ADAPTATION_DEFAULTS) | set(DISCRETE_DEFAULTS)
-
-
-def entry_for(env, agent_cls) -> dict | None:
-    """The checked entry (meta keys removed) of ``env`` for ``agent_cls``, or None."""
-    name = agent_file(agent_cls)
+    A key outside ``allowed`` (the keyword arguments an entry may set) is a
+    :class:`HyperparamFileError` naming the file, the entry and
+    ``class_names[0]`` (the agent's class).
+    """
+    name = agent_file(class_names)
     env_id = env_id_of(env)
     if name is None or env_id is None:
         return None
@@ -61,33 +49,8 @@ def entry_for(env, agent_cls) -> dict | None:
     if entry is None:
         return None
     params = {k: v for k, v in entry.items() if k not in META_KEYS}
-    unknown = sorted(set(params) - allowed_keys(agent_cls))
+    unknown = sorted(set(params) - set(allowed))
     if unknown:
         raise HyperparamFileError(f"{file_path(name)} [{json.dumps(env_id)}]: unknown "
-                                  f"{agent_cls.__name__} argument(s) {unknown}")
+                                  f"{class_names[0]} argument(s) {unknown}")
     return params
-
-
-def per_agent_part(per_agent: dict, agent_cls) -> dict:
-    """The part of a preset's ``per_agent`` table for ``agent_cls``: that of the first class of its MRO there.
-
-    ``KACFixedPointAgent`` takes ``KACAgent``'s part (the same features and
-    trace), unless the table names it.
-    """
-    for cls in agent_cls.__mro__:
-        if cls.__name__ in per_agent:
-            return dict(per_agent[cls.__name__])
-    return {}
-
-
-def env_preset(env, agent_cls, name: str = "default") -> dict:
-    """The flat preset ``name`` of ``agent_cls`` on ``env`` (module docstring), before keyword arguments.
-
-    ``name="paper"`` (the paper's two envs) takes no file entry: it is the paper's values.
-    """
-    from kac_gym.agents.api.presets import preset_for
-
-    preset = preset_for(env, name)
-    per_agent = per_agent_part(preset.pop("per_agent", {}), agent_cls)
-    entry = {} if name == "paper" else (entry_for(env, agent_cls) or {})
-    return {**preset, **per_agent, **entry}

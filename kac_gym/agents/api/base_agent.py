@@ -54,7 +54,7 @@ from kac_gym.agents.limits import (MAX_ACTION_DIM, MAX_CELLS, MAX_OBS_DIM, MAX_P
 from kac_gym.agents.api.logger import Logger, check_tensorboard_log, configure_sb3_logger
 from kac_gym.agents.api.params_doc import document_common_params
 from kac_gym.agents.api.persistence import load_agent, register_agent_class, save_agent, set_agent_parameters
-from kac_gym.hyperparams.lookup import env_preset
+from kac_gym.agents.api.preset_lookup import env_preset
 from kac_gym.hyperparams.obs_ranges import observation_ranges
 from kac_gym.agents.api.policy import CMACPolicy
 from kac_gym.agents.api.sb3_signature import accept_policy_argument, check_load_options

@@ -69,7 +69,7 @@ def renamed_format1(agent, params: dict) -> dict:
 
 def save_agent(agent, path):
     """:meth:`BaseAgent.save <kac_gym.agents.api.base_agent.BaseAgent.save>`."""
-    from kac_gym import __version__
+    from kac_gym.version import __version__
 
     data = {
         "class": type(agent).__name__,

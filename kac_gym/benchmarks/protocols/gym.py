@@ -355,7 +355,7 @@ def env_entries(env_id: str, env_args: dict, algos: list[str]) -> dict:
     import gymnasium as gym
 
     from kac_gym.agents import ALGOS, CONTROLS
-    from kac_gym.hyperparams.lookup import entry_for
+    from kac_gym.agents.api.preset_lookup import entry_for
 
     env = gym.make(env_id, **env_args)
     try:

@@ -110,7 +110,7 @@ def _full_covariance_cells(cell: Cell, env) -> int | None:
     from kac_gym.agents import ALGOS
     from kac_gym.agents.api.generic_preset import FULL_P_MAX_CELLS
     from kac_gym.agents.api.presets import preset_for
-    from kac_gym.hyperparams.lookup import per_agent_part
+    from kac_gym.agents.api.preset_lookup import per_agent_part
 
     if cell.algo in ("ac", "random", "frozen"):  # a step-size critic, no critic, a diagonal P
         return None

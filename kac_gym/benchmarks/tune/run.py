@@ -333,7 +333,7 @@ def best_entry(setup, params: dict, command: str) -> dict:
 
     import kac_gym  # noqa: F401
     from kac_gym.agents import ALGOS
-    from kac_gym.hyperparams.lookup import entry_for
+    from kac_gym.agents.api.preset_lookup import entry_for
 
     env = gym.make(setup.env, **setup.env_args)
     current = entry_for(env, ALGOS[setup.algo]) or {}  # what the trials' agents read from the file
