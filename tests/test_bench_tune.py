@@ -112,7 +112,7 @@ def test_selection_seeds_are_never_confirmation_seeds():
 
 
 def test_tune_usage_errors(tmp_path, capsys, monkeypatch):
-    assert "--algo must be one of kac, fast-ahc, ac" in usage_error(
+    assert "--algo must be one of kac, kac-fp, fast-ahc, ac" in usage_error(
         capsys, *TINY, "--trials", 1, "--algo", "sac", "--out", tmp_path / "x")
     assert "--trials must be >= 1" in usage_error(capsys, *TINY, "--trials", 0, "--out", tmp_path / "x")
     assert "Box observation" in usage_error(capsys, *TINY, "--trials", 1, "--env", "Blackjack-v1",

@@ -133,10 +133,13 @@ def test_learn_equals_a_readable_reference_loop(td_rate, start):
     assert agent.env.actions == env.actions
 
 
-CRITICS = [(KACAgent, {"covariance": "full", "lam": 0.0}, CriticKind.KALMAN),
-           (KACAgent, {"covariance": "diagonal", "lam": 0.0}, CriticKind.DIAGONAL_KALMAN),
-           (KACAgent, {"covariance": "full", "lam": 0.9}, CriticKind.KALMAN_LAMBDA),
-           (KACAgent, {"covariance": "diagonal", "lam": 0.9}, CriticKind.DIAGONAL_KALMAN_LAMBDA),
+RESIDUAL = {"objective": "residual"}
+CRITICS = [(KACAgent, {"covariance": "full", "lam": 0.0, **RESIDUAL}, CriticKind.KALMAN),
+           (KACAgent, {"covariance": "diagonal", "lam": 0.0, **RESIDUAL}, CriticKind.DIAGONAL_KALMAN),
+           (KACAgent, {"covariance": "full", "lam": 0.9, **RESIDUAL}, CriticKind.KALMAN_LAMBDA),
+           (KACAgent, {"covariance": "diagonal", "lam": 0.9, **RESIDUAL}, CriticKind.DIAGONAL_KALMAN_LAMBDA),
+           (KACAgent, {"covariance": "full", "lam": 0.9}, CriticKind.FIXED_POINT_KALMAN),
+           (KACAgent, {"covariance": "diagonal", "lam": 0.0}, CriticKind.DIAGONAL_FIXED_POINT_KALMAN),
            (FastAHCAgent, {"lam": 0.6}, CriticKind.RLS_TD),
            (ACAgent, {"lam": 0.9}, CriticKind.TD),
            (ACAgent, {"lam": 0.9, "objective": "residual"}, CriticKind.RESIDUAL_TD)]

@@ -16,7 +16,14 @@ MountainCarContinuous-v0 (``benchmarks/README.md``, "Beyond the paper"):
   clipping-aware actor update (``clip_aware``), see
   :mod:`kac_gym.agents.kernels.actor` and :mod:`kac_gym.agents.kernels.td_error`;
 - critics with eligibility traces: AC's TD(lambda), Fast-AHC's
-  RLS-TD(lambda), KAC(lambda) (:mod:`kac_gym.agents.kernels.kalman_lambda_critic`).
+  RLS-TD(lambda), KAC(lambda) (:mod:`kac_gym.agents.kernels.kalman_lambda_critic`);
+- KAC's critic on TD's fixed point (``objective="fixed_point"``,
+  :mod:`kac_gym.agents.kernels.fixed_point_kalman_critic`), not the paper's
+  Bellman residual: the pre-registered rule of
+  ``benchmarks/experiments/fixed_point_study.md`` chose it (on the six-task
+  suite, untuned, it beat the residual on every task by its paired CI;
+  IQM 0.78 against 0.12). Per-env entries tuned for the residual say
+  ``objective = "residual"``.
 
 ``ADAPTATION_DEFAULTS`` are the values of the paper (every adaptation off);
 the paper presets never set them, so their results are unchanged.
@@ -64,7 +71,9 @@ GENERIC_PRESET: dict = {
     "per_agent": {
         "ACAgent": {"critic_lr": 0.1, "lam": 0.9},
         "FastAHCAgent": {"lam": 0.9, "critic_cells": 512},  # its P is N x N: O(N^2) per step
-        "KACAgent": {"lam": 0.9, "covariance": "auto", "process_noise": 0.0},
+        # objective: TD's fixed point, by the pre-registered rule of
+        # benchmarks/experiments/fixed_point_study.md (better than the residual on 6 of 6 tasks)
+        "KACAgent": {"lam": 0.9, "covariance": "auto", "process_noise": 0.0, "objective": "fixed_point"},
     },
 }
 

@@ -55,8 +55,12 @@ class KACAgent(BaseAgent):
         paper's presets) is the paper's critic. With ``objective="fixed_point"``
         the decay of the trace of phi(s)
     :param process_noise: q, P += q I per step (KAC(lambda), fixed-point KAC); 0: none
-    :param objective: ``"residual"`` (the paper's critic, the default) or
-        ``"fixed_point"`` (TD's fixed point, beyond the paper; see above)
+    :param objective: ``"residual"`` (the paper's critic) or ``"fixed_point"``
+        (TD's fixed point, beyond the paper; see above). Default: the env's
+        entry, else the preset's: the residual on the paper's presets and in
+        the entries tuned for KAC, the fixed point in the generic preset
+        (chosen by the pre-registered rule of
+        ``benchmarks/experiments/fixed_point_study.md``)
     {common_params}
 
     Example:
@@ -68,7 +72,7 @@ class KACAgent(BaseAgent):
     """
 
     _own_hyperparameters = ("beta", "covariance", "lam", "process_noise", "objective")
-    #: the objective when neither the preset nor an argument gives one
+    #: the objective when neither an argument, the env's entry nor the preset gives one
     default_objective = "residual"
 
     def __init__(self, env, *, beta: float | None = None, covariance: str | None = None,

@@ -4,7 +4,7 @@ Schema (every key is checked; an unknown one is an error that names it)::
 
     protocol = "cartpole"        # "cartpole" (Table II) or "acrobot" (Table III); required
     description = "..."          # optional, copied to config.json
-    algos = ["kac", "fast-ahc", "ac"]   # optional, default: all three, in table order
+    algos = ["kac", "fast-ahc", "ac"]   # optional, default: the paper's three, in table order
     runs = 100                   # cartpole: runs per cell; acrobot: seeds per cell
     max_trials = 2000            # cartpole only (default 2000)
     success_steps = 12000        # cartpole only (default 12000)
@@ -76,6 +76,9 @@ PROTOCOLS = {
     "cartpole": {"runs": 100, "max_trials": 2000, "success_steps": 12000},
     "acrobot": {"runs": 10, "trials": 1000, "max_steps": 300},
 }
+#: a sweep file without ``algos``: the paper's three agents, in table order
+DEFAULT_ALGOS = ("kac", "fast-ahc", "ac")
+
 TOP_KEYS = {"protocol", "description", "algos", "pinned", "fixed", "grid", "point"}
 #: the settings every committed sweep file of a protocol states (in [pinned], [fixed], [grid]
 #: or its points): the env's physical choices and the agents' preset
@@ -338,7 +341,7 @@ def load_sweep(path: str) -> SweepConfig:
                          f"allowed: {', '.join(allowed)}")
     params = {key: _int_option(raw, key, default) for key, default in defaults.items()}
     all_algos = list(ALGOS) + list(CONTROLS)
-    algos = raw.get("algos", list(ALGOS))
+    algos = raw.get("algos", list(DEFAULT_ALGOS))
     if (not isinstance(algos, list) or not algos
             or not all(isinstance(a, str) for a in algos)):
         raise UsageError(f"{path}: algos must be a non-empty list of names from "
