@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pandas as pd
 
-ORDER = ["kac", "fast-ahc", "ac", "frozen", "random", "ppo", "sac"]
+ORDER = ["kac", "kac-fp", "fast-ahc", "ac", "frozen", "random", "ppo", "sac"]
 
 
 def _algo_key(series: pd.Series) -> pd.Series:
