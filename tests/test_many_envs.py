@@ -121,6 +121,19 @@ def test_four_envs_learn_the_same_in_a_dummy_and_a_subproc_vec_env(cls, kwargs):
         sub.close()
 
 
+PENDULUM = functools.partial(gym.make, "Pendulum-v1")  # rewards that float32 rounds
+
+
+def test_dummy_and_subproc_agree_where_float32_rounds_the_rewards():
+    """DummyVecEnv stores rewards as float32, SubprocVecEnv passes float64 on: both are read as float32."""
+    dummy = ACAgent(DummyVecEnv([PENDULUM] * 2), seed=3).learn(600)
+    sub = SubprocVecEnv([PENDULUM] * 2)
+    try:
+        _assert_same(ACAgent(sub, seed=3).learn(600), dummy)
+    finally:
+        sub.close()
+
+
 def test_gymnasium_next_step_resets_make_no_transition():
     env = SyncVectorEnv(_corridors(2), autoreset_mode=AutoresetMode.NEXT_STEP)
     agent = ACAgent(env, seed=1, **SMALL).learn(400)

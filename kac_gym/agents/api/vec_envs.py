@@ -9,7 +9,9 @@ the library's auto-reset convention:
   the same step; s' is ``infos[i]["terminal_observation"]`` and the
   returned observation is the reset one; ``infos[i]["TimeLimit.truncated"]``
   tells a truncation from a terminal. Seeded with ``venv.seed(seed)`` before
-  the first reset (env i gets ``seed + i``).
+  the first reset (env i gets ``seed + i``). Rewards are read as float32,
+  the dtype of ``DummyVecEnv``'s buffer (``SubprocVecEnv`` passes the envs'
+  float64 on), so every SB3 VecEnv class gives the same run.
 - **Gymnasium 1.x** vector envs (``SyncVectorEnv``, ``AsyncVectorEnv``,
   ``gymnasium.make_vec``): ``autoreset_mode`` ``SAME_STEP`` (s' is
   ``infos["final_obs"][i]``, as SB3) and ``NEXT_STEP`` (the default: s' is
@@ -131,6 +133,9 @@ class VecEnvs:
         n = self.num_envs
         if self.sb3:
             obs, rewards, dones, infos = self.venv.step(actions)
+            # DummyVecEnv keeps rewards in a float32 buffer, SubprocVecEnv passes the envs' float64
+            # on: both are read as float32, so that the two give the same run on any task
+            rewards = np.asarray(rewards, dtype=np.float32)
             dones = np.asarray(dones, dtype=bool)
             truncated = np.array([bool(info.get("TimeLimit.truncated", False)) for info in infos])
             next_obs = [infos[i]["terminal_observation"] if dones[i] else obs[i] for i in range(n)]
