@@ -13,8 +13,8 @@ ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "kac_gym" / "benchmarks"
 
 #: the modules of ``kac-bench cartpole``'s data path, in the order it enters them
-CARTPOLE_ROUTE = ["cli", "checks", "protocols.cartpole", "execution", "env_args", "store", "statistics",
-                  "plots", "text_table", "csv_agreement", "csv_columns", "bounded_read", "interrupts"]
+CARTPOLE_ROUTE = ["cli", "option_checks", "protocols.cartpole", "execution", "env_args", "store", "statistics",
+                  "plots", "text_table", "csv_checks", "bounded_read", "interrupts"]
 
 
 def _modules() -> dict[str, Path]:

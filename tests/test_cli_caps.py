@@ -9,7 +9,7 @@ import pytest
 
 from bench_helpers import TINY_CARTPOLE, usage_error
 from kac_gym.benchmarks import protocols
-from kac_gym.benchmarks.checks import FLOAT_RANGES, OPTION_CAPS
+from kac_gym.benchmarks.option_checks import FLOAT_RANGES, OPTION_CAPS
 from kac_gym.benchmarks.cli import build_parser
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -3,7 +3,7 @@
 import pytest
 from bench_helpers import TINY_ACROBOT, TINY_CARTPOLE, run_cli, usage_error
 
-from kac_gym.benchmarks.csv_agreement import run_problems
+from kac_gym.benchmarks.csv_checks import run_problems
 
 CARTPOLE_LIMITS = {"max_trials": 30, "success_steps": 200}
 ACROBOT_LIMITS = {"trials": 3, "max_steps": 100}
@@ -108,7 +108,7 @@ def test_every_committed_folder_meets_the_cross_checks():
     import csv
     from pathlib import Path
 
-    from kac_gym.benchmarks.csv_agreement import PREFIXES, check_agreement
+    from kac_gym.benchmarks.csv_checks import PREFIXES, check_agreement
     from kac_gym.benchmarks.protocols import acrobot, cartpole, sb3
 
     root = Path(__file__).resolve().parents[1] / "benchmarks" / "results"

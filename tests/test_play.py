@@ -12,7 +12,7 @@ import pytest
 from bench_helpers import run_cli, usage_error
 
 from kac_gym import KACAgent
-from kac_gym.benchmarks.checks import MAX_SEED, OPTION_CAPS
+from kac_gym.benchmarks.option_checks import MAX_SEED, OPTION_CAPS
 from kac_gym.benchmarks.cli import build_parser
 
 needs_video = pytest.mark.skipif(

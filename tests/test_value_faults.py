@@ -7,7 +7,7 @@ import pytest
 import kac_gym  # noqa: F401
 from bench_helpers import TINY_CARTPOLE, read, run_cli, usage_error
 from kac_gym.agents import KACAgent
-from kac_gym.benchmarks.csv_columns import cell_error
+from kac_gym.benchmarks.csv_checks import cell_error
 
 KAC_ONLY = [*TINY_CARTPOLE, "--algos", "kac", "--workers", 1]
 

@@ -38,6 +38,7 @@ total_timesteps            0 .. 10^15                      int64 step counter
 
 from __future__ import annotations
 
+import math
 import numbers
 
 MAX_ARRAY_BYTES = 2**29
@@ -62,6 +63,15 @@ def check_int(name: str, value, minimum: int = 1, maximum: int | None = None) ->
         raise ValueError(f"{name} must be <= {maximum} (the documented cap, see "
                          f"kac_gym.agents.limits), got {value!r}")
     return int(value)
+
+
+def check_timesteps(name: str, value) -> int:
+    """A step count >= 0: an integer, or an integral float as SB3 users write it (``1e5``)."""
+    if isinstance(value, numbers.Real) and not isinstance(value, (bool, numbers.Integral)):
+        if not (math.isfinite(value) and float(value).is_integer()):
+            raise ValueError(f"{name} must be a whole number of steps, got {value!r}")
+        value = int(value)
+    return check_int(name, value, minimum=0, maximum=MAX_TIMESTEPS)
 
 
 def check_actor_rows(D: int, N_a: int, rows: str = "action dimensions") -> None:

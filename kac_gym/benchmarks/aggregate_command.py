@@ -53,7 +53,7 @@ def add_arguments(p) -> None:
 
 def check_arguments(args) -> Path:
     """The options are usable, else ``UsageError``; returns --out (not yet created)."""
-    from kac_gym.benchmarks.checks import UsageError, check_seed, require_positive
+    from kac_gym.benchmarks.option_checks import UsageError, check_seed, require_positive
 
     check_seed(args.seed)
     require_positive(resamples=args.resamples)
@@ -73,7 +73,7 @@ def aggregate_command(args) -> agg.Aggregate:
     """``kac-bench aggregate``: check, aggregate, write, print, plot."""
     from kac_gym.atomic_write import write_frame_atomic
     from kac_gym.benchmarks import store
-    from kac_gym.benchmarks.checks import UsageError, prepare_out_dir
+    from kac_gym.benchmarks.option_checks import UsageError, prepare_out_dir
 
     out = check_arguments(args)
     try:  # every input error before --out is created

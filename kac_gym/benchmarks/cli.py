@@ -16,7 +16,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from kac_gym.benchmarks.checks import UsageError, float_option
+from kac_gym.benchmarks.option_checks import UsageError, float_option
 
 DEFAULT_OUT = "kac-bench-out"
 
@@ -181,17 +181,17 @@ def _lazy(module: str, function: str):
 def run_table(protocol, args):
     """A table command end to end, top-down; returns the summary.
 
-    check (:mod:`.checks`) -> plan (the protocol) -> resume check, config.json
+    check (:mod:`.option_checks`) -> plan (the protocol) -> resume check, config.json
     and the folder's files (:mod:`.store`) -> jobs and runs (:mod:`.execution`,
     each result stored as it arrives) -> summary (the protocol's, with
     :mod:`.statistics`) -> print -> plots (:mod:`.plots` or the protocol's).
     """
     from kac_gym.atomic_write import write_frame_atomic
-    from kac_gym.benchmarks import checks, execution, store
-    from kac_gym.benchmarks.csv_agreement import PREFIXES as AGREEMENT_PREFIXES
+    from kac_gym.benchmarks import execution, option_checks, store
+    from kac_gym.benchmarks.csv_checks import PREFIXES as AGREEMENT_PREFIXES
     from kac_gym.benchmarks.text_table import wrap
 
-    request = checks.check_table(args, protocol)
+    request = option_checks.check_table(args, protocol)
     table = protocol.plan(args, request)
     if args.save_model:
         if table.command not in ("cartpole", "acrobot"):
@@ -199,7 +199,7 @@ def run_table(protocol, args):
                              "train them with SB3 itself)")
         table.params["save_model"] = True
         if (request.out / store.MODELS_DIR).exists():  # a file in its place, a read-only folder
-            checks.require_writable_folder(request.out / store.MODELS_DIR, "--save-model's folder")
+            option_checks.require_writable_folder(request.out / store.MODELS_DIR, "--save-model's folder")
     out = request.out
     try:
         store.check_config(out, table.command, table.resume_protocol or table.protocol)

@@ -66,7 +66,7 @@ def run_energy_check(theta1: float, steps: int, out: Path, plots: bool = True) -
 
 def energy_command(args) -> None:
     """``kac-bench energy``: check the options, write the table and the plot."""
-    from kac_gym.benchmarks.checks import UsageError, prepare_out_dir, require_positive
+    from kac_gym.benchmarks.option_checks import UsageError, prepare_out_dir, require_positive
     from kac_gym.benchmarks.plots import MatplotlibMissing
 
     require_positive(steps=args.steps)

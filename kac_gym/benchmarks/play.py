@@ -24,7 +24,7 @@ import importlib.util
 import math
 from pathlib import Path
 
-from kac_gym.benchmarks.checks import (MAX_SEED, UsageError, check_seed, require_range,
+from kac_gym.benchmarks.option_checks import (MAX_SEED, UsageError, check_seed, require_range,
                                        require_writable_folder)
 
 #: (module, package, extra) that --render and --video import
@@ -93,7 +93,7 @@ def _make_env(args, render_mode: str | None):
     import gymnasium as gym
 
     import kac_gym  # noqa: F401  (registers the envs)
-    from kac_gym.benchmarks.checks import parse_key_values
+    from kac_gym.benchmarks.option_checks import parse_key_values
 
     env_kwargs = parse_key_values(args.env_arg, "--env-arg")
     if args.max_episode_steps is not None:

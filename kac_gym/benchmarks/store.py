@@ -51,8 +51,7 @@ import numpy as np
 from kac_gym.atomic_write import (write_bytes_atomic, write_frame_atomic, write_json_atomic,
                                   write_text_atomic)
 from kac_gym.benchmarks.bounded_read import CAPS, FileRefused, read_text
-from kac_gym.benchmarks.csv_agreement import check_agreement
-from kac_gym.benchmarks.csv_columns import CsvRowsInvalid, check_rows  # noqa: F401 (re-exported)
+from kac_gym.benchmarks.csv_checks import CsvRowsInvalid, check_agreement, check_rows  # noqa: F401 (re-exported)
 
 if TYPE_CHECKING:  # for annotations only: the store never calls into execution
     from kac_gym.benchmarks.execution import RunResult
@@ -398,7 +397,7 @@ def _format_rows(rows) -> str:
 # ----------------------------------------------------------------------------- the store of one protocol
 #
 # On resume, every cell is checked against its column's type and range
-# (:mod:`kac_gym.benchmarks.csv_columns`; a bad cell refuses the folder). Run
+# (:mod:`kac_gym.benchmarks.csv_checks`; a bad cell refuses the folder). Run
 # rows that can not belong to the protocol (an algorithm or a run index outside it, a seed that is not the run's seed: another protocol's
 # rows, a hand edit) and duplicated runs (two processes writing one folder)
 # are dropped and reported, with their trial rows, before anything is counted.
@@ -437,7 +436,7 @@ class ResultsStore:
         --trajectories``; they are the bulk of a folder: ~1.5 MB per
         algorithm on the cart-pole). ``limits``: the protocol's ``params``, whose
         caps the stored rows are cross-checked against on resume
-        (:mod:`kac_gym.benchmarks.csv_agreement`; None: not cross-checked).
+        (:mod:`kac_gym.benchmarks.csv_checks`; None: not cross-checked).
         """
         self.limits = limits
         self.out_dir = Path(out_dir)
@@ -466,7 +465,7 @@ class ResultsStore:
         """Load and repair the files; return the (algo, run) keys already done.
 
         Every cell of the kept rows is checked against its column's type and
-        range (:mod:`kac_gym.benchmarks.csv_columns`): a bad cell raises
+        range (:mod:`kac_gym.benchmarks.csv_checks`): a bad cell raises
         :class:`CsvRowsInvalid` naming it, before anything is counted.
         """
         self._runs = self.runs_log.load()

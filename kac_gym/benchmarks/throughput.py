@@ -169,7 +169,7 @@ def throughput_plan(args, algos: list[str], paths: list[str]) -> list[tuple[str,
 
 def parse_rows(text: str | None) -> list[str]:
     """``--rows``: comma-separated paths of ``PATHS`` (None: all of them), checked, order of ``PATHS``."""
-    from kac_gym.benchmarks.checks import UsageError
+    from kac_gym.benchmarks.option_checks import UsageError
 
     if text is None:
         return list(PATHS)
@@ -217,7 +217,7 @@ def run_throughput(args, algos: list[str], out, paths: list[str] | None = None) 
 def throughput_command(args) -> None:
     """``kac-bench throughput``: check the options, then time every path."""
     from kac_gym.agents import ALGOS
-    from kac_gym.benchmarks.checks import (parse_algos, prepare_out_dir, require_module,
+    from kac_gym.benchmarks.option_checks import (parse_algos, prepare_out_dir, require_module,
                                            require_positive, require_range)
 
     algos = parse_algos(args.algos, list(ALGOS))
@@ -225,7 +225,7 @@ def throughput_command(args) -> None:
     require_positive(compiled_steps=args.compiled_steps, gym_steps=args.gym_steps, repeat=args.repeat)
     require_range("sb3_steps", args.sb3_steps, 0)
     require_range("numpy_steps", args.numpy_steps, 0)
-    from kac_gym.benchmarks.checks import UsageError
+    from kac_gym.benchmarks.option_checks import UsageError
 
     plan = throughput_plan(args, algos, paths)
     if not plan:

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from kac_gym.agents.api.base_agent import BaseAgent, register_agent_class
-from kac_gym.agents.api.validation import check_choice, check_float, if_missing
+from kac_gym.agents.api.hyperparameter_checks import check_choice, check_float, if_missing
 from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.api.params_doc import document_common_params
 

@@ -7,7 +7,8 @@ hyperparameter resolution, ``learn`` (the Gymnasium path, with SB3
 callbacks), ``learn_trials`` (the fused compiled loop,
 :mod:`kac_gym.agents.api.trials`), ``predict``, ``save`` / ``load``
 (:mod:`kac_gym.agents.api.persistence`), seeding. The checks are in
-:mod:`kac_gym.agents.api.validation`, the callbacks in
+:mod:`kac_gym.agents.api.hyperparameter_checks`, :mod:`~kac_gym.agents.api.env_checks`
+and :mod:`~kac_gym.agents.api.observation_checks`, the callbacks in
 :mod:`kac_gym.agents.api.callbacks`.
 
 Longer than the package's ~400-line guide because it is one class: SB3's
@@ -45,12 +46,13 @@ from kac_gym.agents.loops.discrete_step import discrete_step_functions, policy_d
 from kac_gym.agents.api.callbacks import progress_bar as make_progress_bar, wrap_callback
 from kac_gym.agents.kernels.cmac import CMAC
 from kac_gym.agents.critic_kind import CriticKind
-from kac_gym.agents.api.env_checks import check_spaces_match, is_vec_env, unwrap_vec_env
+from kac_gym.agents.api.env_checks import (check_action_space, check_box, check_spaces_match, is_vec_env,
+                                           unwrap_vec_env)
 from kac_gym.agents.api.vec_envs import VecEnvs, is_vector_env
 from kac_gym.agents.api.vec_learn import learn_vec_envs
 from kac_gym.agents.api.generic_preset import ADAPTATION_DEFAULTS, DISCRETE_DEFAULTS, validate_adaptations
 from kac_gym.agents.limits import (MAX_ACTION_DIM, MAX_CELLS, MAX_OBS_DIM, MAX_PARTITIONS, MAX_TILINGS,
-                                   check_actor_rows, check_int)
+                                   check_actor_rows, check_int, check_timesteps)
 from kac_gym.agents.api.logger import Logger, check_tensorboard_log, configure_sb3_logger
 from kac_gym.agents.api.params_doc import document_common_params
 from kac_gym.agents.api.persistence import load_agent, register_agent_class, save_agent, set_agent_parameters
@@ -60,8 +62,7 @@ from kac_gym.agents.api.policy import CMACPolicy
 from kac_gym.agents.api.sb3_signature import accept_policy_argument, check_load_options
 from kac_gym.agents.kernels.traces import trace_support
 from kac_gym.agents.api.trials import TrialsResult, run_learn_trials
-from kac_gym.agents.api.validation import (check_action_space, check_box, check_choice, check_float,
-                                       check_timesteps, resolve_ranges)
+from kac_gym.agents.api.hyperparameter_checks import check_choice, check_float, resolve_ranges
 from kac_gym.agents.api.observation_checks import checked_observation, checked_reward
 
 __all__ = ["BaseAgent", "TrialsResult", "register_agent_class", "seeded_streams"]

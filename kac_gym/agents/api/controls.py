@@ -25,7 +25,7 @@ from kac_gym.agents.api.base_agent import register_agent_class, seeded_streams
 from kac_gym.agents.loops.fused_loop import protocol_params, run_trials_kernel, trial_buffers
 from kac_gym.agents.api.kac import KACAgent
 from kac_gym.agents.api.trials import TrialsResult, reset_distribution, trial_protocol
-from kac_gym.agents.api.validation import if_missing
+from kac_gym.agents.api.hyperparameter_checks import if_missing
 from kac_gym.agents.limits import MAX_STEPS, MAX_TRIALS, check_int
 from kac_gym.jit import ensure_compiled
 

@@ -1,4 +1,4 @@
-"""What an agent accepts as its env: a Gymnasium env, an env id, or a vector env.
+"""What an agent accepts as its env and its spaces: a Gymnasium env, an env id, or a vector env.
 
 The agents step one Gymnasium env directly (``learn``) or its dynamics
 kernel (``learn_trials``), so an SB3 ``DummyVecEnv`` holding one env is
@@ -11,6 +11,9 @@ Gymnasium's vector envs are stepped as they are, all their envs at once
 given to ``set_env`` / ``load(env=...)`` must have the agent's observation
 and action spaces (shape, dtype and bounds).
 
+:func:`check_box` and :func:`check_action_space` are the spaces an agent
+is built on: a 1-D Box observation; a 1-D Box or a ``Discrete(n)`` action.
+
 stable-baselines3 is an optional extra and importing it imports torch, so
 nothing here imports it: an object can only be an SB3 ``VecEnv`` if SB3's
 ``vec_env`` module is already imported (``sys.modules``).
@@ -22,6 +25,8 @@ import sys
 
 import gymnasium as gym
 import numpy as np
+
+from kac_gym.agents.limits import MAX_DISCRETE_ACTIONS, MIN_DISCRETE_ACTIONS
 
 _VEC_ENV_MODULE = "stable_baselines3.common.vec_env.base_vec_env"
 _DUMMY_VEC_ENV_MODULE = "stable_baselines3.common.vec_env.dummy_vec_env"
@@ -46,6 +51,37 @@ def unwrap_vec_env(env):
     if dummy is None or not isinstance(env, dummy):
         return env
     return env.envs[0]
+
+
+def check_box(name: str, space) -> gym.spaces.Box:
+    if not isinstance(space, gym.spaces.Box):
+        raise ValueError(f"{name} must be a gymnasium.spaces.Box, got {type(space).__name__}")
+    if len(space.shape) != 1:
+        raise ValueError(f"{name} must be 1-D, got shape {space.shape}")
+    return space
+
+
+#: what the agents take as an action space, for the error of any other
+SUPPORTED_ACTION_SPACES = (f"a 1-D gymnasium.spaces.Box (bounded) or Discrete(n) with "
+                           f"{MIN_DISCRETE_ACTIONS} <= n <= {MAX_DISCRETE_ACTIONS}")
+
+
+def check_action_space(space):
+    """``space`` if the agents take it (a 1-D Box, or Discrete(n) with 2 <= n <= 64), else ``ValueError``.
+
+    The message names what is supported: MultiDiscrete, MultiBinary, Dict,
+    Tuple and the rest are refused.
+    """
+    if isinstance(space, gym.spaces.Discrete):
+        n = int(space.n)
+        if not MIN_DISCRETE_ACTIONS <= n <= MAX_DISCRETE_ACTIONS:
+            raise ValueError(f"action_space Discrete({n}) is not supported: the softmax actor takes Discrete(n) "
+                             f"with {MIN_DISCRETE_ACTIONS} <= n <= {MAX_DISCRETE_ACTIONS}")
+        return space
+    if not isinstance(space, gym.spaces.Box):
+        raise ValueError(f"action_space {type(space).__name__} is not supported: the agents take "
+                         f"{SUPPORTED_ACTION_SPACES}, got {space!r}")
+    return check_box("action_space", space)
 
 
 def check_spaces_match(env, observation_space: gym.spaces.Box, action_space) -> None:

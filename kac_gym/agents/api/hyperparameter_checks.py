@@ -1,17 +1,23 @@
-"""The agents' input checks: one-line ``ValueError`` messages naming the argument at fault."""
+"""The checks of an agent's hyperparameters: one-line ``ValueError`` messages naming the argument at fault.
+
+The constructor's values (numbers in their ranges, choices, the CMAC input
+ranges ``obs_low`` / ``obs_high``), the options a model file saved before
+they existed (:func:`if_missing`) and the keys a model file may name
+(:func:`unknown_hyperparameters`). The other subjects have their own
+modules: the env and its spaces :mod:`~kac_gym.agents.api.env_checks`, the
+observations and rewards of ``learn()`` :mod:`~kac_gym.agents.api.observation_checks`,
+the learned parameter arrays :mod:`~kac_gym.agents.api.parameter_checks`,
+every size and its cap :mod:`kac_gym.agents.limits`.
+"""
 
 from __future__ import annotations
 
 import math
 import numbers
 
-import gymnasium as gym
 import numpy as np
 
-from kac_gym.agents.limits import MAX_DISCRETE_ACTIONS, MAX_TIMESTEPS, MIN_DISCRETE_ACTIONS, check_int
-
-__all__ = ["check_action_space", "check_box", "check_choice", "check_float", "check_timesteps", "finite_observation",
-           "if_missing", "resolve_ranges"]
+__all__ = ["check_choice", "check_float", "if_missing", "resolve_ranges", "unknown_hyperparameters"]
 
 
 def if_missing(h: dict, name: str, default):
@@ -41,50 +47,10 @@ def check_float(name: str, value, low: float, high: float, low_open: bool, high_
     return value
 
 
-def check_timesteps(name: str, value) -> int:
-    """A step count >= 0: an integer, or an integral float as SB3 users write it (``1e5``)."""
-    if isinstance(value, numbers.Real) and not isinstance(value, (bool, numbers.Integral)):
-        if not (math.isfinite(value) and float(value).is_integer()):
-            raise ValueError(f"{name} must be a whole number of steps, got {value!r}")
-        value = int(value)
-    return check_int(name, value, minimum=0, maximum=MAX_TIMESTEPS)
-
-
 def check_choice(name: str, value, choices) -> str:
     if value not in choices:
         raise ValueError(f"{name} must be one of {list(choices)}, got {value!r}")
     return value
-
-
-def check_box(name: str, space) -> gym.spaces.Box:
-    if not isinstance(space, gym.spaces.Box):
-        raise ValueError(f"{name} must be a gymnasium.spaces.Box, got {type(space).__name__}")
-    if len(space.shape) != 1:
-        raise ValueError(f"{name} must be 1-D, got shape {space.shape}")
-    return space
-
-
-#: what the agents take as an action space, for the error of any other
-SUPPORTED_ACTION_SPACES = (f"a 1-D gymnasium.spaces.Box (bounded) or Discrete(n) with "
-                           f"{MIN_DISCRETE_ACTIONS} <= n <= {MAX_DISCRETE_ACTIONS}")
-
-
-def check_action_space(space):
-    """``space`` if the agents take it (a 1-D Box, or Discrete(n) with 2 <= n <= 64), else ``ValueError``.
-
-    The message names what is supported: MultiDiscrete, MultiBinary, Dict,
-    Tuple and the rest are refused.
-    """
-    if isinstance(space, gym.spaces.Discrete):
-        n = int(space.n)
-        if not MIN_DISCRETE_ACTIONS <= n <= MAX_DISCRETE_ACTIONS:
-            raise ValueError(f"action_space Discrete({n}) is not supported: the softmax actor takes Discrete(n) "
-                             f"with {MIN_DISCRETE_ACTIONS} <= n <= {MAX_DISCRETE_ACTIONS}")
-        return space
-    if not isinstance(space, gym.spaces.Box):
-        raise ValueError(f"action_space {type(space).__name__} is not supported: the agents take "
-                         f"{SUPPORTED_ACTION_SPACES}, got {space!r}")
-    return check_box("action_space", space)
 
 
 def resolve_ranges(obs_space, low, high, n):
@@ -108,15 +74,23 @@ def resolve_ranges(obs_space, low, high, n):
     return [float(x) for x in low], [float(x) for x in high]
 
 
-def finite_observation(obs) -> np.ndarray:
-    """``obs`` as float64, or ``ValueError`` if it is not finite (learn() never trains on NaN).
+def unknown_hyperparameters(cls, hyperparameters: dict) -> list[str]:
+    """The keys of ``hyperparameters`` that are not keyword arguments of the agent class ``cls``.
 
-    The test is ``isfinite(sum(obs))`` (a NaN or an infinity makes the sum
-    non-finite; a float64 sum of float32 values can not overflow), a single
-    cheap reduction: it runs once per ``learn()`` step.
+    A model file's hyperparameters may only name the agent class' own
+    arguments (``load()`` refuses others). Missing optional ones (options
+    added after the file was saved) take the class' defaults, as the
+    constructor would give them.
     """
-    obs64 = np.asarray(obs, dtype=np.float64)
-    if not math.isfinite(obs64.sum()) and not np.isfinite(obs64).all():
-        raise ValueError(f"the env returned a non-finite observation {obs64.tolist()}; "
-                         f"learning stopped (check the env's dynamics and constants)")
-    return obs64
+    import inspect
+
+    from kac_gym.agents.api.generic_preset import ADAPTATION_DEFAULTS, DISCRETE_DEFAULTS
+
+    known: set[str] = set()
+    for klass in cls.__mro__:
+        init = klass.__dict__.get("__init__")
+        if init is not None:
+            known |= set(inspect.signature(init).parameters)
+    known |= set(getattr(cls, "_own_hyperparameters", ())) | set(ADAPTATION_DEFAULTS) | set(DISCRETE_DEFAULTS)
+    known -= {"self", "env", "seed", "verbose", "tensorboard_log", "own"}
+    return sorted(str(key) for key in hyperparameters if key not in known)

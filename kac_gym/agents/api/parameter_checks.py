@@ -11,11 +11,6 @@ One list, so that an agent can not be given through ``set_parameters`` what
 - a diagonal covariance (``covariance="diagonal"``, held in ``z``) has no
   negative variance.
 
-A model file's hyperparameters may only name the agent class' own
-arguments (:func:`unknown_hyperparameters`; ``load()`` refuses others).
-Missing optional ones (options added after the file was saved) take the
-class' defaults, as the constructor would give them.
-
 RLS-TD's P (Fast-AHC) is not symmetric in general, so only its finiteness is
 checked. :func:`parameter_problems` returns the problems as
 ``(name, problem)`` pairs; the callers raise their own error type
@@ -28,7 +23,7 @@ import numpy as np
 
 from kac_gym.agents.critic_kind import CriticKind
 
-__all__ = ["covariance_problem", "parameter_problems", "unknown_hyperparameters"]
+__all__ = ["covariance_problem", "parameter_problems"]
 
 
 def covariance_problem(P: np.ndarray) -> str | None:
@@ -62,19 +57,3 @@ def parameter_problems(critic_kind: int, arrays: dict[str, np.ndarray]) -> list[
     elif kind.diagonal_covariance and "p_diag" in arrays and np.any(arrays["p_diag"] < 0):
         problems.append(("p_diag", "holds a negative variance"))
     return problems
-
-
-def unknown_hyperparameters(cls, hyperparameters: dict) -> list[str]:
-    """The keys of ``hyperparameters`` that are not keyword arguments of the agent class ``cls``."""
-    import inspect
-
-    from kac_gym.agents.api.generic_preset import ADAPTATION_DEFAULTS, DISCRETE_DEFAULTS
-
-    known: set[str] = set()
-    for klass in cls.__mro__:
-        init = klass.__dict__.get("__init__")
-        if init is not None:
-            known |= set(inspect.signature(init).parameters)
-    known |= set(getattr(cls, "_own_hyperparameters", ())) | set(ADAPTATION_DEFAULTS) | set(DISCRETE_DEFAULTS)
-    known -= {"self", "env", "seed", "verbose", "tensorboard_log", "own"}
-    return sorted(str(key) for key in hyperparameters if key not in known)

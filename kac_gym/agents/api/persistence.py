@@ -16,7 +16,8 @@ import numpy as np
 
 from kac_gym.agents.critic_kind import CriticKind
 from kac_gym.agents.limits import MAX_OBS_DIM, MAX_TIMESTEPS, check_int
-from kac_gym.agents.api.parameter_checks import parameter_problems, unknown_hyperparameters
+from kac_gym.agents.api.hyperparameter_checks import unknown_hyperparameters
+from kac_gym.agents.api.parameter_checks import parameter_problems
 from kac_gym.agents.api.serialization import CorruptModelError, open_agent_zip, write_agent_zip
 
 __all__ = ["agent_from_data", "load_agent", "register_agent_class", "renamed_format1", "save_agent",

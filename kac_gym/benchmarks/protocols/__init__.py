@@ -7,7 +7,7 @@ It defines:
   common ones, ``--algos
   --seed --workers --backend --address --out --agent-arg --env-arg
   --no-plots --quiet``, are added by :mod:`kac_gym.benchmarks.cli`);
-- for :func:`kac_gym.benchmarks.checks.check_table`: ``counts(args)`` (the
+- for :func:`kac_gym.benchmarks.option_checks.check_table`: ``counts(args)`` (the
   options that must be >= 1) and ``env_factory(args, env_args)`` (the env
   the agents are probed on); optionally ``known_algos()`` (default: the
   kac_gym agents and the controls) and ``hyperparams_env(args)`` (the SB3

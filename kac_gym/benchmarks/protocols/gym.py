@@ -40,7 +40,7 @@ import time
 
 import numpy as np
 
-from kac_gym.benchmarks.checks import UsageError, float_option
+from kac_gym.benchmarks.option_checks import UsageError, float_option
 from kac_gym.benchmarks.execution import Job, RunResult, TableRun
 from kac_gym.benchmarks.store import OutputSpec
 

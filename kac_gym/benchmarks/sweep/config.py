@@ -69,7 +69,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from kac_gym.benchmarks.checks import UsageError
+from kac_gym.benchmarks.option_checks import UsageError
 from kac_gym.benchmarks.execution import accepted_agent_keys
 
 PROTOCOLS = {
@@ -246,7 +246,7 @@ def _check_reset_value(key: str, value, where: str) -> None:
 
 
 def _int_option(raw: dict, key: str, default: int) -> int:
-    from kac_gym.benchmarks.checks import OPTION_CAPS
+    from kac_gym.benchmarks.option_checks import OPTION_CAPS
 
     value = raw.get(key, default)
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:

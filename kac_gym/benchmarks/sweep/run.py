@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from kac_gym.atomic_write import write_frame_atomic, write_json_atomic
-from kac_gym.benchmarks.checks import UsageError
+from kac_gym.benchmarks.option_checks import UsageError
 from kac_gym.benchmarks.execution import Job, RunResult
 from kac_gym.benchmarks.store import CsvHeaderMismatch, CsvRowsInvalid, ResultsStore, log_written
 from kac_gym.benchmarks.sweep.config import Cell, SweepConfig
@@ -269,7 +269,7 @@ def summarize_cell(protocol: str, algo: str, runs, trials) -> dict:
 
 def sweep_command(args) -> None:
     """``kac-bench sweep CONFIG``: check the file and the options, then run the sweep."""
-    from kac_gym.benchmarks.checks import check_backend, check_seed, prepare_out_dir
+    from kac_gym.benchmarks.option_checks import check_backend, check_seed, prepare_out_dir
     from kac_gym.benchmarks.sweep.config import load_sweep
 
     config = load_sweep(args.config)

@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from kac_gym.benchmarks.checks import UsageError
+from kac_gym.benchmarks.option_checks import UsageError
 
 log = logging.getLogger("kac_bench")
 
@@ -83,13 +83,13 @@ def _eval_every(args) -> int:
 
 def tune_command(args):
     """``kac-bench tune``: check, open or resume the study, run the remaining trials, write the records."""
-    from kac_gym.benchmarks import checks, store
+    from kac_gym.benchmarks import option_checks, store
     from kac_gym.benchmarks.tune.objective import MAX_SEEDS_PER_STUDY, selection_seeds, tune_eval_seeds
     from kac_gym.benchmarks.tune.storage import check_folder_study
 
-    checks.require_positive(trials=args.trials, budget=args.budget, eval_every=_eval_every(args),
+    option_checks.require_positive(trials=args.trials, budget=args.budget, eval_every=_eval_every(args),
                             eval_episodes=args.eval_episodes, selection_seeds=args.selection_seeds)
-    checks.require_range("startup_trials", args.startup_trials, 0)
+    option_checks.require_range("startup_trials", args.startup_trials, 0)
     for name in ("selection_seeds", "eval_episodes"):
         if getattr(args, name) > MAX_SEEDS_PER_STUDY:
             raise UsageError(f"--{name.replace('_', '-')} must be <= {MAX_SEEDS_PER_STUDY}")
@@ -99,10 +99,10 @@ def tune_command(args):
 
     if args.algo not in ALGOS:
         raise UsageError(f"--algo must be one of {', '.join(ALGOS)} (got {args.algo!r})")
-    checks.require_module("optuna", "tune", "kac-bench tune")
-    fixed = checks.parse_key_values(args.agent_arg, "--agent-arg")
-    env_args = checks.parse_key_values(args.env_arg, "--env-arg")
-    out = checks.prepare_out_dir(args.out, getattr(args, "cleanup", None))
+    option_checks.require_module("optuna", "tune", "kac-bench tune")
+    fixed = option_checks.parse_key_values(args.agent_arg, "--agent-arg")
+    env_args = option_checks.parse_key_values(args.env_arg, "--env-arg")
+    out = option_checks.prepare_out_dir(args.out, getattr(args, "cleanup", None))
     seeds = selection_seeds(args.seed, args.selection_seeds)
     fixed, current = _study_ranges(args.env, args.algo, fixed, env_args, seeds[0])
     from kac_gym.benchmarks.tune.objective import TrialSetup

@@ -38,7 +38,7 @@ import stat
 from pathlib import Path
 
 from kac_gym.benchmarks.bounded_read import FileRefused, read_text
-from kac_gym.benchmarks.checks import UsageError
+from kac_gym.benchmarks.option_checks import UsageError
 
 __all__ = ["StudyFileRefused", "check_folder_study", "check_study_file", "recorded_trials",
            "storage_errors"]
