@@ -95,6 +95,8 @@ SIGINT_ARGV = ["cartpole", "--runs", "2000", "--workers", "2", "--max-trials", "
                "--quiet", "--no-plots"]
 #: seconds after config.json: warm-up (in the parent), forkserver start, worker start, runs
 SIGINT_OFFSETS = [0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0]
+#: how many of the fifty SIGINT commands run at once
+CONCURRENT_SIGINTS = 4
 
 
 def _interrupt(out, offset: float) -> tuple[int, str]:
@@ -146,10 +148,18 @@ def test_fifty_sigints_during_pool_start_up(tmp_path):
     """The issue's 50 SIGINTs (3 hung, 1 printed a traceback before): all exit 130, cleanly.
 
     The hang (about 1 in 50) was Python's exit handler joining the pool's manager thread without a
-    timeout; kac-bench now ends with os._exit(130) after an interrupt (cli.console_main)."""
-    for i in range(50):
+    timeout; kac-bench now ends with os._exit(130) after an interrupt (cli.console_main). The 50
+    commands run CONCURRENT_SIGINTS at a time (each waits mostly for its start-up and its offset):
+    each is still signalled at its own offset after its own config.json."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def one(i):
         out = tmp_path / f"run{i}"
         _check_interrupted(out, *_interrupt(out, SIGINT_OFFSETS[i % len(SIGINT_OFFSETS)] + 0.01 * i))
+
+    with ThreadPoolExecutor(CONCURRENT_SIGINTS) as pool:
+        for done in pool.map(one, range(50)):  # re-raises the first failure
+            assert done is None
 
 
 def test_a_swallowed_keyboard_interrupt_still_exits_130(tmp_path, monkeypatch, capsys):
