@@ -117,7 +117,7 @@ def test_converges_to_the_least_squares_solution_of_eq6():
     np.testing.assert_allclose(P, np.linalg.inv(D.T @ D + np.eye(N) / beta), rtol=1e-7, atol=1e-12)
 
 
-@numba.njit
+@numba.njit(cache=True)  # cached: the compile is most of the test
 def _random_walk_driver(rng, v, P, work, low, high, offsets, M, N, mode, steps, gamma):
     """Paper-like cart-pole critic on a random walk through a CMAC; all compiled."""
     n = low.shape[0]

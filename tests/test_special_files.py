@@ -1,5 +1,6 @@
 """FIFOs and devices where kac-bench reads a file: a one-line error naming the path, never a hang (issue 30, cases 7, 8)."""
 
+import json
 import os
 import resource
 import subprocess
@@ -26,6 +27,36 @@ def kac_bench(*argv, timeout=120):
                           preexec_fn=_limit_memory, env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert "Traceback" not in proc.stderr, proc.stderr
     return proc
+
+
+#: run in the child of :func:`kac_bench_each`: ``main(argv)`` per argv, its exit code and stderr as JSON
+_EACH = """
+import contextlib, io, json, sys
+from kac_gym.benchmarks.cli import main
+results = []
+for argv in json.loads(sys.argv[1]):
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        try:
+            code = main(argv)
+        except SystemExit as exc:
+            code = exc.code
+    results.append([code, err.getvalue()])
+print(json.dumps(results))
+"""
+
+
+def kac_bench_each(*argvs, timeout=120) -> list[tuple[int, str]]:
+    """``kac-bench argv`` for each argv, one after the other in one child process (one start-up for
+    all; a hang still fails the test): the (exit code, stderr) of each."""
+    argvs = [[str(a) for a in argv] for argv in argvs]
+    proc = subprocess.run([sys.executable, "-c", _EACH, json.dumps(argvs)], capture_output=True, text=True,
+                          timeout=timeout, cwd=ROOT, preexec_fn=_limit_memory,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr
+    results = [tuple(r) for r in json.loads(proc.stdout.strip().splitlines()[-1])]
+    assert all("Traceback" not in err for _, err in results), results
+    return results
 
 
 def _fifo(path: Path) -> Path:
@@ -91,9 +122,8 @@ def test_output_folder_files(folder, tmp_path, name, special):
         _fifo(out / name)
     else:
         (out / name).symlink_to(special)
-    for argv in ([*TINY, "--out", out], ["plot", out]):
-        proc = kac_bench(*argv, timeout=60)
-        assert proc.returncode == 2 and name in proc.stderr, (argv, proc.stderr)
+    for code, err in kac_bench_each([*TINY, "--out", out], ["plot", out], timeout=60):
+        assert code == 2 and name in err, err
 
 
 def test_aggregate_of_a_dev_zero_runs_csv(tmp_path):
