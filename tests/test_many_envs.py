@@ -28,6 +28,15 @@ AGENTS = [(KACAgent, {}), (KACAgent, {"lam": 0.9, "covariance": "diagonal"}), (F
 IDS = ["kac", "kac_lambda_diagonal", "fast_ahc", "ac"]
 
 
+@pytest.fixture(scope="module")
+def subproc_cartpoles():
+    """Four cart-poles in an SB3 SubprocVecEnv, shared by the tests of this file (each agent seeds their
+    resets, so a second agent on them steps what it would step on fresh ones; 4 process start-ups, not 10)."""
+    sub = SubprocVecEnv([CARTPOLE] * 4)
+    yield sub
+    sub.close()
+
+
 def _arrays(agent):
     return {name: array.copy() for name, array in agent.get_parameters().items()}
 
@@ -112,13 +121,9 @@ def test_four_envs_are_deterministic_and_sb3_equals_gymnasium_same_step(cls, kwa
 
 
 @pytest.mark.parametrize("cls,kwargs", [AGENTS[0], AGENTS[3]], ids=[IDS[0], IDS[3]])
-def test_four_envs_learn_the_same_in_a_dummy_and_a_subproc_vec_env(cls, kwargs):
+def test_four_envs_learn_the_same_in_a_dummy_and_a_subproc_vec_env(subproc_cartpoles, cls, kwargs):
     dummy = cls(DummyVecEnv([CARTPOLE] * 4), seed=7, **kwargs).learn(1200)
-    sub = SubprocVecEnv([CARTPOLE] * 4)
-    try:
-        _assert_same(cls(sub, seed=7, **kwargs).learn(1200), dummy)
-    finally:
-        sub.close()
+    _assert_same(cls(subproc_cartpoles, seed=7, **kwargs).learn(1200), dummy)
 
 
 def test_gymnasium_next_step_resets_make_no_transition():
@@ -159,15 +164,11 @@ def test_callbacks_logs_and_the_sb3_surface_on_n_envs():
         agent.set_env(DummyVecEnv(_corridors(2, start=0)))
 
 
-def test_the_preset_and_entries_are_found_through_a_vector_env():
+def test_the_preset_and_entries_are_found_through_a_vector_env(subproc_cartpoles):
     agent = KACAgent(DummyVecEnv([CARTPOLE] * 2), seed=0)
     assert agent.hyperparameters == KACAgent(CARTPOLE(), seed=0).hyperparameters   # the paper's preset
-    sub = SubprocVecEnv([CARTPOLE] * 2)
-    try:
-        assert KACAgent(sub, seed=0).hyperparameters == agent.hyperparameters   # through the env's copy
-        with pytest.raises(ValueError, match="obs_range='warmup' steps one env in this process"):
-            ACAgent(sub, obs_range="warmup")
-    finally:
-        sub.close()
+    assert KACAgent(subproc_cartpoles, seed=0).hyperparameters == agent.hyperparameters   # through the env's copy
+    with pytest.raises(ValueError, match="obs_range='warmup' steps one env in this process"):
+        ACAgent(subproc_cartpoles, obs_range="warmup")
     warm = ACAgent(DummyVecEnv([functools.partial(gym.make, "CartPole-v1")] * 2), seed=0, obs_range="warmup")
     assert warm.hyperparameters["obs_low"] == ACAgent("CartPole-v1", seed=0, obs_range="warmup").hyperparameters["obs_low"]
