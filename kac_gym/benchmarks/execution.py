@@ -197,16 +197,20 @@ def step_seconds(name: str, env) -> float:
     return float(value) if value is not None else DEFAULT_STEP_SECONDS[name]
 
 
-def padded_actions(actions, n_states: int):
-    """Actions aligned with the recorded states (NaN after the last action).
+def recorded_trajectory(res, trial: int, success: bool, dt: float) -> Trajectory | None:
+    """The trial ``learn_trials`` recorded (``res``: its TrialsResult), or None if it recorded none.
 
-    A trajectory holds T + 1 states (initial state included) and T actions.
+    A trajectory holds T + 1 states (initial state included) and T actions: the
+    actions are aligned with the states, NaN after the last action.
     """
-    out = np.full(n_states, np.nan)
-    if actions is not None:
-        a = np.asarray(actions, dtype=np.float64).ravel()[:n_states]
-        out[: len(a)] = a
-    return out
+    if res.trajectory is None:
+        return None
+    states = np.asarray(res.trajectory, dtype=np.float64)
+    actions = np.full(len(states), np.nan)
+    if res.actions is not None:
+        a = np.asarray(res.actions, dtype=np.float64).ravel()[:len(states)]
+        actions[: len(a)] = a
+    return Trajectory(trial=trial, success=success, dt=dt, states=states, actions=actions)
 
 
 # ----------------------------------------------------------------------------- a table run

@@ -13,8 +13,8 @@ import time
 
 import numpy as np
 
-from kac_gym.benchmarks.execution import (Job, RunResult, TableRun, Trajectory, make_env, saved_model,
-                                          padded_actions, step_seconds)
+from kac_gym.benchmarks.execution import (Job, RunResult, TableRun, Trajectory, make_env, recorded_trajectory,
+                                          saved_model, step_seconds)
 from kac_gym.benchmarks.store import OutputSpec
 
 DEFAULT_ALGOS = "kac,fast-ahc,ac,frozen,random"
@@ -51,14 +51,9 @@ def run_acrobot(job: Job, params: dict) -> RunResult:
 
 def _trajectory(res, success: np.ndarray, dt: float) -> Trajectory | None:
     """The recorded trajectory: the last successful trial (or the last trial)."""
-    if res.trajectory is None:
-        return None
     hits = np.flatnonzero(success)
     trial = int(hits[-1]) + 1 if len(hits) else len(success)
-    states = np.asarray(res.trajectory, dtype=np.float64)
-    actions = padded_actions(res.actions, len(states))
-    return Trajectory(trial=trial, success=bool(len(hits)), dt=dt,
-                      states=states, actions=actions)
+    return recorded_trajectory(res, trial, bool(len(hits)), dt)
 
 
 # ----------------------------------------------------------------------------- the command

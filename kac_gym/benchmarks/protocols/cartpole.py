@@ -15,8 +15,8 @@ import time
 
 import numpy as np
 
-from kac_gym.benchmarks.execution import (Job, RunResult, TableRun, Trajectory, make_env, saved_model,
-                                          padded_actions, step_seconds)
+from kac_gym.benchmarks.execution import (Job, RunResult, TableRun, make_env, recorded_trajectory, saved_model,
+                                          step_seconds)
 from kac_gym.benchmarks.store import OutputSpec
 
 DEFAULT_ALGOS = "kac,fast-ahc,ac"
@@ -48,17 +48,8 @@ def run_cartpole(job: Job, params: dict) -> RunResult:
            "wall_s": round(wall_s, 6)}
     trials_data = {"trial": np.arange(1, len(steps) + 1), "steps": steps}
     return RunResult(job=job, row=row, trials=trials_data, compile_s=res.compile_s,
-                     trajectory=_trajectory(res, trials, success, step_seconds("cartpole", env)),
+                     trajectory=recorded_trajectory(res, trials, success, step_seconds("cartpole", env)),
                      model=saved_model(agent, params))
-
-
-def _trajectory(res, trial: int, success: bool, dt: float) -> Trajectory | None:
-    """The recorded trajectory of the run (its successful trial if any)."""
-    if res.trajectory is None:
-        return None
-    states = np.asarray(res.trajectory, dtype=np.float64)
-    actions = padded_actions(res.actions, len(states))
-    return Trajectory(trial=trial, success=success, dt=dt, states=states, actions=actions)
 
 
 # ----------------------------------------------------------------------------- the command
