@@ -159,3 +159,13 @@ def test_file_paths_are_package_data():
         assert file_path(name).parent.name == "hyperparams"
     np.testing.assert_equal(files.ALGO_FILES, {"kac": "kac.toml", "kac-fp": "kac_fp.toml", "fast-ahc": "fast_ahc.toml",
                                               "ac": "ac.toml"})
+
+
+def test_every_tuned_kac_entry_states_the_objective_it_was_tuned_with():
+    """The generic preset's objective changed (residual -> fixed point): an entry tuned for KAC must say
+    which critic it was tuned for, or its agent would silently run the other one."""
+    for env_id, entry in load_file(file_path("kac.toml")).items():
+        if entry.get("status") == "tuned":
+            assert entry.get("objective") in ("residual", "fixed_point"), env_id
+    assert KACAgent("CartPole-v1").hyperparameters["objective"] == "residual"
+    assert KACAgent("Pendulum-v1").hyperparameters["objective"] == "residual"
