@@ -15,8 +15,9 @@ seed 0), and whether the CI lies above 0, below 0 or contains it.
   log10(trials to the first success);
 - ``acrobot`` / ``sweep``: per seed, the success rate over its 1000 trials
   and the mean steps over its successful trials (per point of a sweep);
-- ``gym``: per seed, the final evaluation return, per task (later folders
-  win for an (env, algo), as in ``kac-bench aggregate``).
+- ``gym``: per seed, the final evaluation return, per task (the last
+  folder holding an (env, algo) gives all of its runs, as in
+  ``kac-bench aggregate``).
 """
 
 from __future__ import annotations
@@ -114,7 +115,9 @@ def gym(folders: list[str]) -> list[str]:
         runs["env"] = config["commands"]["gym"]["protocol"]["env"]
         runs["order"] = order
         frames.append(runs)
-    runs = pd.concat(frames).sort_values("order").drop_duplicates(["env", "algo", "run"], keep="last")
+    runs = pd.concat(frames)
+    # the later folder wins for an (env, algo), all its runs at once, as in kac-bench aggregate
+    runs = runs[runs["order"] == runs.groupby(["env", "algo"])["order"].transform("max")]
     lines = list(HEADER)
     for env, group in runs.groupby("env", sort=False):
         by = group.set_index(["algo", "seed"])["final_return"].unstack("algo")
