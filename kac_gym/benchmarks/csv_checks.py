@@ -126,11 +126,7 @@ def check_rows(path: Path, columns: list[str], rows: list[list[str]]) -> None:
             if problem is not None:
                 bad.append(f"row {number}, {name}={row[i]!r}: {problem}")
     if bad:
-        more = f" (and {len(bad) - SHOWN} more)" if len(bad) > SHOWN else ""
-        raise CsvRowsInvalid(
-            f"{path} has {len(bad)} invalid cell(s), so its rows can not be counted: "
-            f"{'; '.join(bad[:SHOWN])}{more}; fix or delete those rows (kac-bench runs them again) "
-            f"or choose another --out")
+        _refuse(path, bad, "invalid cell(s), so its rows can not be counted")
 
 
 #: the file prefixes of the protocols whose columns mean what these checks assume (a protocol
@@ -217,8 +213,12 @@ def check_agreement(path: Path, run_columns: list[str], runs: list[list[str]],
         if problems:
             bad.append(f"row {number} ({run['algo']} run {run['run']}): {'; '.join(problems)}")
     if bad:
-        more = f" (and {len(bad) - SHOWN} more)" if len(bad) > SHOWN else ""
-        raise CsvRowsInvalid(
-            f"{path} has {len(bad)} run row(s) that disagree with their trials or the protocol's "
-            f"limits, so they can not be counted: {'; '.join(bad[:SHOWN])}{more}; fix or delete "
-            f"those rows (kac-bench runs them again) or choose another --out")
+        _refuse(path, bad, "run row(s) that disagree with their trials or the protocol's limits, "
+                           "so they can not be counted")
+
+
+def _refuse(path, bad: list[str], what: str) -> None:
+    """Raise :class:`CsvRowsInvalid`: ``path`` has ``len(bad)`` ``what``, the first ``SHOWN`` of ``bad`` named."""
+    more = f" (and {len(bad) - SHOWN} more)" if len(bad) > SHOWN else ""
+    raise CsvRowsInvalid(f"{path} has {len(bad)} {what}: {'; '.join(bad[:SHOWN])}{more}; fix or delete those "
+                         f"rows (kac-bench runs them again) or choose another --out")

@@ -150,13 +150,7 @@ def prepare_out_dir(path: str, cleanup=None) -> Path:
         raise UsageError("--out is empty; give an output folder (an empty path would write into "
                          "the current directory)")
     out = Path(path)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-"):
-            pass
-    except OSError as exc:
-        raise UsageError(f"cannot write to --out {path!r} ({exc.strerror or exc}); "
-                         "choose a writable folder") from exc
+    _create_writable(out, f"--out {path!r}")
     if cleanup is not None:
         try:
             cleanup.enter_context(locked_out_dir(out))
@@ -359,11 +353,15 @@ def require_writable_folder(path, option: str) -> Path:
     folder = Path(path)
     if folder.exists() and not folder.is_dir():
         raise UsageError(f"{option} {path}: not a folder")
+    _create_writable(folder, f"{option} {path}")
+    return folder
+
+
+def _create_writable(folder: Path, named: str) -> None:
+    """Create ``folder`` if needed and write (and remove) a test file in it, else a ``UsageError`` naming it."""
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=folder, prefix=".write-test-"):
             pass
     except OSError as exc:
-        raise UsageError(f"cannot write to {option} {path} ({exc.strerror or exc}); "
-                         "choose a writable folder") from None
-    return folder
+        raise UsageError(f"cannot write to {named} ({exc.strerror or exc}); choose a writable folder") from None
