@@ -1,4 +1,4 @@
-"""The Markdown tables of docs/results_tasks.md, from the committed ``kac-bench aggregate`` folders.
+"""The Markdown tables of docs/results_tasks.md and docs/results_discrete.md, from the committed ``kac-bench aggregate`` folders.
 
     python benchmarks/task_suite_report.py benchmarks/results/aggregate_tasks \\
         benchmarks/results/aggregate_tasks_10k
@@ -18,7 +18,8 @@ from pathlib import Path
 
 import pandas as pd
 
-ORDER = ["kac", "fast-ahc", "ac", "frozen", "random", "ppo", "sac"]
+ORDER = ["kac", "fast-ahc", "ac", "frozen", "random", "ppo", "sac", "a2c", "dqn"]
+SB3 = ("ppo", "sac", "a2c", "dqn", "td3", "ddpg")
 
 
 def _algo_key(series: pd.Series) -> pd.Series:
@@ -76,7 +77,7 @@ def wall_clock_table(folder: Path) -> str:
            "|---|---|---|---|---|---|---|---|---|"]
     for row in crit.itertuples():
         by_algo = tasks[(tasks["env"] == row.env) & (tasks["runs"] > 0)].set_index("algo")
-        for sb3 in ("ppo", "sac"):
+        for sb3 in SB3:
             if sb3 not in by_algo.index:
                 continue
             reached = getattr(row, f"{sb3}_reached", "-")
