@@ -5,9 +5,12 @@
 
     python benchmarks/task_suite_report.py --tune benchmarks/results/tune_reacher_kac ...
 
+    python benchmarks/task_suite_report.py --wide benchmarks/results/aggregate_discrete
+
 Prints, for the first folder (each algorithm at its own budget): one table
 per task, the aggregate and the criteria; for the second (every algorithm
-at 10k env steps): the aggregate. Every number is read from the CSVs; the
+at 10k env steps): the aggregate. ``--wide``: one table, an algorithm a row, its
+mean final return on each task (runs) and its IQM. Every number is read from the CSVs; the
 script computes nothing but formatting.
 """
 
@@ -52,6 +55,23 @@ def aggregate_table(folder: Path) -> str:
     for row in scores.itertuples():
         out.append(f"| {row.algo} | {row.iqm:.2f} [{row.iqm_ci_low:.2f}, {row.iqm_ci_high:.2f}] | {row.mean:.2f} | "
                    f"{row.runs} | {row.tasks} |")
+    return "\n".join(out)
+
+
+def wide_table(folder: Path) -> str:
+    """One row per algorithm: its mean final return on each task (runs), then the IQM over tasks [95% CI]."""
+    tasks = pd.read_csv(folder / "aggregate_tasks.csv")
+    scores = pd.read_csv(folder / "aggregate_scores.csv").set_index("algo")
+    envs = sorted(tasks["env"].unique())
+    out = ["| algo | " + " | ".join(envs) + " | IQM, normalised [95% CI] |", "|---|" + "---|" * (len(envs) + 1)]
+    for algo in scores.sort_values("iqm", ascending=False).index:
+        cells = []
+        for env in envs:
+            row = tasks[(tasks["env"] == env) & (tasks["algo"] == algo) & (tasks["runs"] > 0)]
+            cells.append("-" if row.empty else f"{number(row['score_mean'].iloc[0])} ({row['runs'].iloc[0]})")
+        s = scores.loc[algo]
+        out.append(f"| {algo} | " + " | ".join(cells) +
+                   f" | {s['iqm']:.2f} [{s['iqm_ci_low']:.2f}, {s['iqm_ci_high']:.2f}], {int(s['tasks'])} tasks |")
     return "\n".join(out)
 
 
@@ -106,6 +126,9 @@ def main(argv: list[str]) -> int:
     if not argv:
         print(__doc__, file=sys.stderr)
         return 2
+    if argv[0] == "--wide":
+        print(wide_table(Path(argv[1])))
+        return 0
     if argv[0] == "--tune":
         for folder in argv[1:]:
             print(f"{folder}:\n\n{tune_table(Path(folder))}\n")
