@@ -22,7 +22,6 @@ seed 0), and whether the CI lies above 0, below 0 or contains it.
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
@@ -108,16 +107,9 @@ def sweep(folders: list[str]) -> list[str]:
 
 
 def gym(folders: list[str]) -> list[str]:
-    frames = []
-    for order, folder in enumerate(map(Path, folders)):
-        config = json.loads((folder / "config.json").read_text())
-        runs = pd.read_csv(folder / "gym_runs.csv")
-        runs["env"] = config["commands"]["gym"]["protocol"]["env"]
-        runs["order"] = order
-        frames.append(runs)
-    runs = pd.concat(frames)
-    # the later folder wins for an (env, algo), all its runs at once, as in kac-bench aggregate
-    runs = runs[runs["order"] == runs.groupby(["env", "algo"])["order"].transform("max")]
+    from kac_gym.benchmarks.aggregate import combine_folders, load_gym_folder
+
+    runs, _, _ = combine_folders([load_gym_folder(folder) for folder in folders])  # kac-bench aggregate's rule
     lines = list(HEADER)
     for env, group in runs.groupby("env", sort=False):
         by = group.set_index(["algo", "seed"])["final_return"].unstack("algo")
