@@ -29,10 +29,10 @@ def ranges(env_id: str) -> dict:
     """The CMAC ranges of a warm-up on one env (seed 0): a SubprocVecEnv's envs are in other processes."""
     import gymnasium as gym
 
-    from kac_gym import ACAgent
+    from kac_gym.hyperparams.obs_ranges import warmup_ranges
 
-    h = ACAgent(gym.make(env_id), seed=0, obs_range="warmup").hyperparameters
-    return {"obs_low": h["obs_low"], "obs_high": h["obs_high"]}
+    low, high = warmup_ranges(gym.make(env_id), seed=0)  # what obs_range="warmup" computes
+    return {"obs_low": low, "obs_high": high}
 
 
 def run(env_id: str, n: int, vec_cls, steps: int, obs: dict):
